@@ -17,7 +17,6 @@ Conventions:
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 import sys
 import tempfile
@@ -28,6 +27,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from kinframe._native import finite_vector as _finite_vector
 from kinframe.exceptions import (
     ConfigurationError,
     FrameNotFoundError,
@@ -66,7 +66,6 @@ _WORLD_ALIGNED = pin.LOCAL_WORLD_ALIGNED
 _forward_kinematics = pin.forwardKinematics
 _update_frame_placement = pin.updateFramePlacement
 _frame_jacobian = pin.computeFrameJacobian
-_isfinite = math.isfinite
 
 
 class Robot:
@@ -329,16 +328,11 @@ class Robot:
     def _q(self, q: np.ndarray) -> np.ndarray:
         """``q`` itself when it is an array of finite numbers, else :meth:`check_q` of it.
 
-        This is the hot path of :meth:`fk` and :meth:`jacobian` (about 0.2 µs): summing a list
-        catches NaN and ±inf (they propagate into the sum); a wrong size is left to Pinocchio,
-        whose size error the callers turn into :meth:`check_q`'s clear message.
+        This is the hot path of :meth:`fk` and :meth:`jacobian` (one compiled check, about
+        0.05 µs); a wrong size is left to Pinocchio, whose size error the callers turn into
+        :meth:`check_q`'s clear message.
         """
-        try:
-            if _isfinite(sum(q.tolist())):
-                return q
-        except (AttributeError, TypeError):
-            pass  # not an array, or not 1-D
-        return self.check_q(q)
+        return q if _finite_vector(q) else self.check_q(q)
 
     def within_limits(self, q: np.ndarray, tol: float = 1e-9) -> bool:
         """True if ``q`` lies within the position limits (with tolerance ``tol``)."""
@@ -382,10 +376,7 @@ class Robot:
             fid = self._fids[frame]
         except (KeyError, TypeError):
             fid = self.frame_id(frame)
-        try:  # inlined _q: this is the hot path
-            if not _isfinite(sum(q.tolist())):
-                q = self.check_q(q)
-        except (AttributeError, TypeError):
+        if not _finite_vector(q):  # inlined _q: this is the hot path
             q = self.check_q(q)
         model, data = self.model, self.data
         try:
@@ -417,10 +408,7 @@ class Robot:
             raise KinframeError(
                 f"unknown Jacobian reference {reference!r}; use one of {', '.join(REFERENCES)}"
             )
-        try:  # inlined _q: this is the hot path
-            if not _isfinite(sum(q.tolist())):
-                q = self.check_q(q)
-        except (AttributeError, TypeError):
+        if not _finite_vector(q):  # inlined _q: this is the hot path
             q = self.check_q(q)
         try:
             J = _frame_jacobian(self.model, self.data, q, fid, ref)

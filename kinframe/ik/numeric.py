@@ -59,6 +59,7 @@ import eigenpy
 import numpy as np
 import pinocchio as pin
 
+from kinframe._native import finite_vector as _finite_vector
 from kinframe.exceptions import KinframeError
 from kinframe.ik.base import IKResult, Target
 from kinframe.robot import Robot
@@ -767,10 +768,8 @@ class NumericSolver:
         if q0 is None:
             return self._centre.copy()
         if not (
-            isinstance(q0, np.ndarray)
+            _finite_vector(q0)  # a float64 vector, no NaN, no ±inf
             and q0.shape == self._shape
-            and q0.dtype == np.float64
-            and math.isfinite(sum(q0.tolist()))  # NaN and ±inf propagate into the sum
         ):
             q0 = self.robot.check_q(q0)
         return self._into_limits(q0.copy())

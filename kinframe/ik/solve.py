@@ -16,7 +16,6 @@ __all__ = ["METHODS", "as_target", "closed_form_solver", "solve_ik"]
 METHODS = ("auto", "analytic", "dls", "sr", "pinv")
 
 
-
 def as_target(target: Target | np.ndarray | Sequence[float]) -> Target:
     """A :class:`Target` from a Target, a 4×4 pose, or a 2- or 3-vector position [m]."""
     if isinstance(target, Target):

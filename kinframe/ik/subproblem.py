@@ -38,16 +38,17 @@ Speed: a solve is one backend call (about 4 µs for a UR5) plus four NumPy calls
 from __future__ import annotations
 
 import math
-import operator
 from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
+from kinframe._native import BranchSelector, pose_error
+from kinframe._native import finite_vector as _finite_vector
 from kinframe.exceptions import KinframeError, MissingExtraError
 from kinframe.ik.analytic.base import NoClosedFormError
-from kinframe.ik.base import IKResult, Target
+from kinframe.ik.base import IKResult, Target, new_result
 from kinframe.robot import Robot
 
 __all__ = [
@@ -82,22 +83,8 @@ TOL_CONSISTENT = 1e-9
 TOL_ORTHONORMAL = 1e-6
 
 _TWO_PI = 2.0 * math.pi
-# Two rows within TOL_DEDUP per angle (‖δ‖ ≤ √6·TOL_DEDUP) have squared distances d_a, d_b to
-# any reference with |d_a − d_b| = |δ·(D_a + D_b)| ≤ √6·TOL_DEDUP·2√d_max; the absolute term
-# covers rounding of d.
-_DEDUP_SLOPE = 2.0 * math.sqrt(6.0) * TOL_DEDUP
-_DEDUP_ROUNDING = 1e-9
-if hasattr(np, "vecdot"):
-    _vecdot = np.vecdot  # row-wise dot products in one ufunc call (NumPy ≥ 2.0)
-else:  # pragma: no cover - NumPy < 2.0
-
-    def _vecdot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        return np.einsum("ij,ij->i", a, b)
-
-
-# ‖R_a − R_b‖²_F = 8 sin²(θ/2) for rotations R_a, R_b at angle θ apart.
-_SQRT8 = math.sqrt(8.0)
-_sub = operator.sub
+_forward_kinematics = pin.forwardKinematics
+_update_frame_placement = pin.updateFramePlacement
 # Joint models that turn about one fixed axis with one configuration entry. Continuous joints
 # (nq = 2, cos/sin) and helical or prismatic joints are outside the 6R closed forms.
 _REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
@@ -266,14 +253,23 @@ class SubproblemSolver:
         # (checked at construction). Otherwise each angle is wrapped into [centre − π,
         # centre + π): the copy nearest the middle of its range.
         self._wrap = bool(np.any(np.abs(centre) > TOL_LIMIT)) or not self._angles_within_pi()
-        self._window_low = centre - math.pi
-        low = self._window_low if self._wrap else np.full(6, -math.pi)
+        window_low = centre - math.pi
+        low = window_low if self._wrap else np.full(6, -math.pi)
         # Only joints whose range does not hold that window need a limit check per solve.
         limited = np.flatnonzero((low < lo - TOL_LIMIT) | (low + _TWO_PI > hi + TOL_LIMIT))
-        self._limited = limited if len(limited) else None
-        self._lower, self._upper = lo[limited], hi[limited]
-        # The usual case (UR arms, ranges ±2π or ±π): the backend's angles are final as they are.
-        self._native = not self._wrap and self._limited is None
+        # The compiled post-processing of the backend's branches (wrap, limits, merge, order).
+        self._select = BranchSelector(
+            model.nq,
+            g.idx_q,
+            window_low if self._wrap else None,
+            limited,
+            lo[limited],
+            hi[limited],
+            tol_limit=TOL_LIMIT,
+            tol_dedup=TOL_DEDUP,
+        ).select
+        # None: the reference is all zero (the selector's fast case).
+        self._chain_neutral_ref = None if self._neutral_is_zero else self._chain_neutral
 
     @classmethod
     def supports(cls, robot: Robot, frame: str | None = None) -> bool:
@@ -384,97 +380,48 @@ class SubproblemSolver:
         """The result for target ``T`` from the backend's branches ``raw``.
 
         ``chain_ref`` is the reference over the chain's joints (``None``: the neutral one).
-        This is the hot path: a NumPy call costs 0.3–1 µs here, so a regular pose gets a copy,
-        a vecdot and one subtraction (FK minus target), and the rest is Python floats.
+        This is the hot path: every NumPy call costs 0.3–1 µs here, more than its arithmetic,
+        so a regular pose makes three compiled calls (the branch selection, Pinocchio's FK of
+        the best solution, the pose error) and builds the result.
         """
-        Q = raw.Q.copy()  # C order and writable: the backend's buffer is read-only
+        Q = raw.Q  # the backend's read-only buffer: the selector copies the solutions out
         flags = raw.is_LS.tolist()
-        n = len(flags)
         details = {
             "decomposition": self.family,
-            "backend_branches": n,
+            "backend_branches": len(flags),
             "refined": 0,
             "dropped": 0,
             "rejected": 0,
         }
         if verify_all:
-            Q = self._screen(Q, range(n), flags, base, T, details)
+            Q = self._screen(Q, range(len(flags)), flags, base, T, details)
         elif True in flags:
-            Q = self._screen(Q, [k for k in range(n) if flags[k]], flags, base, T, details)
-        m = len(Q)
-        if not m:
-            return self._no_solution(T, self._unreached(T), details)
-        if not self._native:
-            Q = self._into_limits(Q, details)
-            m = len(Q)
-            if not m:
+            Q = self._screen(Q, [k for k in range(len(flags)) if flags[k]], flags, base, T, details)
+        # Wrapped into the joint windows, within the limits, merged, nearest q_ref first.
+        solutions, rejected, dropped = self._select(
+            Q, base, self._chain_neutral_ref if chain_ref is None else chain_ref
+        )
+        if not solutions:
+            if rejected:
+                details["rejected"] = rejected
                 return self._no_solution(T, "outside joint limits", details)
-        if m > 1:
-            if chain_ref is None and self._neutral_is_zero:
-                d = _vecdot(Q, Q).tolist()
-            else:
-                d = self._distances(Q, chain_ref)
-            ds = sorted(d)
-            # Coinciding branches have nearly equal distances (bound: _DEDUP_SLOPE): only then
-            # is the pairwise comparison needed. Past it the distances are distinct, so each
-            # one's index gives the order.
-            if min(map(_sub, ds[1:], ds)) > _DEDUP_SLOPE * math.sqrt(ds[-1]) + _DEDUP_ROUNDING:
-                order = list(map(d.index, ds))
-            else:
-                unique = _unique_rows(Q)
-                if len(unique) < m:
-                    Q, m = unique, len(unique)
-                    d = self._distances(Q, chain_ref)
-                order = sorted(range(m), key=d.__getitem__)
-        else:
-            order = [0]
-        if self._chain_only:
-            solutions = [Q[k] for k in order]
-        else:
-            full = np.tile(base, (m, 1))
-            full[:, self._idx_q] = Q[order]
-            solutions = list(full)
-        # The final check: Pinocchio FK of the best solution against the target, in floats:
-        # ‖Δp‖ and the rotation angle θ from the chord ‖ΔR‖_F = √8 sin(θ/2), exact near 0.
-        pin.forwardKinematics(self._model, self._data, solutions[0])
-        M = pin.updateFramePlacement(self._model, self._data, self._fid)
-        e = (M.homogeneous - T).ravel().tolist()
-        position_error = math.hypot(e[3], e[7], e[11])
-        chord = math.hypot(e[0], e[1], e[2], e[4], e[5], e[6], e[8], e[9], e[10])
-        orientation_error = 2.0 * math.asin(min(chord / _SQRT8, 1.0))
+            return self._no_solution(T, self._unreached(T), details)
+        if rejected or dropped:
+            details["rejected"] = rejected
+            details["dropped"] += dropped
+        # The final check: Pinocchio FK of the best solution against the target.
+        _forward_kinematics(self._model, self._data, solutions[0])
+        M = _update_frame_placement(self._model, self._data, self._fid)
+        position_error, orientation_error = pose_error(M.homogeneous, T)
         if not (position_error <= TOL_REFINE and orientation_error <= TOL_REFINE):
             # A trusted branch is off (rounding near a singularity) or T is no rigid transform
             # (NaN included): validate T, then check every branch.
             self._check_pose(T)
             if not verify_all:
                 return self._finish(T, raw, base, chain_ref, True)
-        return IKResult(
+        return new_result(
             solutions, None, position_error, orientation_error, 0, "subproblem", details
         )
-
-    def _into_limits(self, Q: np.ndarray, details: dict) -> np.ndarray:
-        """The rows of ``Q`` wrapped into each joint's window and within the limits."""
-        if self._wrap:
-            # One copy per branch: the 2π-equivalent nearest the middle of each joint range.
-            low = self._window_low
-            Q -= low
-            np.mod(Q, _TWO_PI, out=Q)
-            Q += low
-        limited = self._limited
-        if limited is None:
-            return Q
-        lo, hi = self._lower, self._upper
-        cols = Q[:, limited]
-        inside = np.all((cols >= lo - TOL_LIMIT) & (cols <= hi + TOL_LIMIT), axis=1)
-        details["rejected"] = int(len(Q) - np.count_nonzero(inside))
-        Q = Q[inside]
-        Q[:, limited] = np.clip(Q[:, limited], lo, hi)  # round-off past a limit: onto it
-        return Q
-
-    def _distances(self, Q: np.ndarray, chain_ref: np.ndarray | None) -> list[float]:
-        """Squared distances [rad²] of the rows of ``Q`` to the reference (chain joints)."""
-        D = Q - (self._chain_neutral if chain_ref is None else chain_ref)
-        return _vecdot(D, D).tolist()
 
     def _screen(
         self,
@@ -486,41 +433,48 @@ class SubproblemSolver:
         details: dict,
     ) -> np.ndarray:
         """``Q`` without the listed rows that miss ``T`` by Pinocchio FK; Newton steps first
-        for those that may be finished (see the class docstring)."""
+        for those that may be finished (see the class docstring). ``Q`` itself is not changed
+        (it may be the backend's read-only buffer)."""
         model, data, fid, idx_q = self._model, self._data, self._fid, self._idx_q
         chain_only = self._chain_only
         q = base.copy()
         drop = []
+        refined = {}
         M_target = None
         for k in rows:
             if chain_only:
                 q = Q[k]
             else:
                 q[idx_q] = Q[k]
-            pin.forwardKinematics(model, data, q)
-            e = (pin.updateFramePlacement(model, data, fid).homogeneous - T).ravel().tolist()
-            # ‖T(q) − T‖_F over the top rows = √(‖Δp‖² + ‖ΔR‖²_F), ‖ΔR‖²_F = 8 sin²(θ/2) ≈ 2θ²:
-            # exact to rounding near zero (unlike the arccos of a trace); NaN is inexact.
-            if math.hypot(*e[:12]) <= TOL_REFINE:
-                continue
+            _forward_kinematics(model, data, q)
+            position_error, orientation_error = pose_error(
+                _update_frame_placement(model, data, fid).homogeneous, T
+            )
+            if position_error <= TOL_REFINE and orientation_error <= TOL_REFINE:
+                continue  # exact (NaN is not)
             # A least-squares branch is dropped (the target is out of that branch's reach)
             # unless it reaches the target position: then it is the backend's answer at a
             # wrist singularity (aligned wrist axes, a continuum of wrist angles), which
             # Newton steps finish in orientation.
-            if flags[k] and not math.hypot(e[3], e[7], e[11]) <= TOL_NEAR:
+            if flags[k] and not position_error <= TOL_NEAR:
                 drop.append(k)
                 continue
             if M_target is None:
                 self._check_pose(T)  # Newton steps need a rigid target
                 M_target = pin.SE3(T[:3, :3].copy(), T[:3, 3].copy())
-            Q[k], error = self._newton(Q[k], base, M_target)
+            values, error = self._newton(Q[k], base, M_target)
             details["refined"] += 1
-            if not error <= TOL_ACCEPT:
+            if error <= TOL_ACCEPT:
+                refined[k] = values
+            else:
                 drop.append(k)
-        if not drop:
+        if not drop and not refined:
             return Q
         details["dropped"] += len(drop)
-        return Q[[k for k in range(len(Q)) if k not in drop]]
+        Q = np.array(Q)  # a writable copy
+        for k, values in refined.items():
+            Q[k] = values
+        return Q[[k for k in range(len(Q)) if k not in drop]] if drop else Q
 
     def _newton(
         self, values: np.ndarray, base: np.ndarray, M_target: pin.SE3
@@ -575,10 +529,8 @@ class SubproblemSolver:
     def _reference(self, q_ref: object) -> np.ndarray:
         """``q_ref`` as a configuration: itself when it is a finite float array of size nq."""
         if (
-            type(q_ref) is np.ndarray
+            _finite_vector(q_ref)  # a float64 vector, no NaN, no ±inf
             and q_ref.shape == self._q_shape
-            and q_ref.dtype == np.float64
-            and math.isfinite(sum(q_ref.tolist()))  # NaN and ±inf propagate into the sum
         ):
             return q_ref
         return self.robot.check_q(q_ref)
@@ -652,16 +604,3 @@ class SubproblemSolver:
 
     def __repr__(self) -> str:
         return f"SubproblemSolver({self.robot.name!r}, frame={self.frame!r}, {self.family})"
-
-
-def _unique_rows(Q: np.ndarray) -> np.ndarray:
-    """Rows of ``Q`` with duplicates (every angle within :data:`TOL_DEDUP`) removed; the first
-    of equal rows stays.
-
-    The rows are already wrapped into one 2π window per joint, so equal postures have equal
-    angles; two copies straddling a window edge (within TOL_DEDUP of centre ± π) would stay
-    apart, a case of measure zero.
-    """
-    same = np.abs(Q[:, None, :] - Q[None, :, :]).max(axis=2) <= TOL_DEDUP
-    duplicate = np.any(np.tril(same, -1), axis=1)  # row k repeats an earlier row
-    return Q[~duplicate]

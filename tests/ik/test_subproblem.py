@@ -14,7 +14,7 @@ from kinframe import Robot
 from kinframe.exceptions import ConfigurationError, KinframeError, MissingExtraError
 from kinframe.ik.analytic.base import NoClosedFormError
 from kinframe.ik.base import Target
-from kinframe.ik.subproblem import SubproblemSolver, _unique_rows, chain_geometry
+from kinframe.ik.subproblem import SubproblemSolver, chain_geometry
 
 try:
     import eaik.pybindings.EAIK  # noqa: F401
@@ -544,14 +544,3 @@ def test_missing_backend_names_the_extra(ur5, monkeypatch):
     assert not SubproblemSolver.supports(ur5, "tool0")
     with pytest.raises(MissingExtraError, match=r"kinframe\[fast-ik\]"):
         SubproblemSolver(ur5, "tool0")
-
-
-# -- helpers -----------------------------------------------------------------------------------
-def test_duplicate_branches_are_merged():
-    a = np.array([0.1, -1.0, 1.2, 0.3, 0.4, -0.5])
-    b = np.array([0.1, -1.0, -1.2, 0.3, 0.4, -0.5])
-    Q = np.array([a, b, a + 1e-8, b, a + 1e-4])
-    unique = _unique_rows(Q)
-    assert len(unique) == 3
-    assert np.array_equal(unique[0], a) and np.array_equal(unique[1], b)
-    assert np.array_equal(_unique_rows(np.array([a, b])), np.array([a, b]))
