@@ -18,8 +18,10 @@ Protocol:
       is valid; "sol/target" is the mean number of valid distinct postures (modulo 2π) per
       target and "all-sol %" the share of targets where the solver found as many as the best
       closed-form solver did for that target;
-    * time: wall-clock per call, failures included; frame conversions that only the benchmark
-      needs (a peer's base frame, quaternion order, ...) are done before the clock starts;
+    * time: wall-clock per call, failures included, in a pass that only calls the solver;
+      a second, untimed pass over the same targets and guesses collects the answers that
+      are checked (see run_solver); frame conversions that only the benchmark needs (a
+      peer's base frame, quaternion order, ...) are done before the timed pass;
     * the baseline is the classic Pinocchio damped-least-squares loop (pinocchio's
       examples/inverse-kinematics.py, on the frame, with its DT = 0.1 and damping 1e-12,
       eps tightened to 1e-6 so that its answers can meet the success tolerances, and the
@@ -496,16 +498,32 @@ def _distinct(configurations: list[np.ndarray]) -> int:
 def run_solver(
     solver: Solver, robot: kinframe.Robot, frame: str, targets, guesses, row: Row
 ) -> None:
-    checker = Checker(robot, frame)
+    """Time ``solver`` on every target, then judge its answers.
+
+    Two passes over the same targets and guesses. The timed pass does nothing but call the
+    solver: payloads are prepared before it and each answer is freed after its clock stops
+    (freeing it inside the next call's window, or keeping a thousand answers alive, would
+    charge allocator and cache effects to the solver in proportion to the Python objects it
+    returns). The second pass, untimed, collects the answers that Pinocchio then checks (run
+    in between, the checks would time every call with the solver's caches cleared). The
+    solvers are deterministic for a given target and guess, so both passes see the same
+    answers.
+    """
     clock = time.perf_counter
     for T, q0 in zip(targets[:WARM_UP], guesses[:WARM_UP], strict=True):
         solver.solve(solver.prepare(T), q0)
-    for T, q0 in zip(targets, guesses, strict=True):
-        payload = solver.prepare(T)
+    payloads = [solver.prepare(T) for T in targets]
+    solve = solver.solve
+    for payload, q0 in zip(payloads, guesses, strict=True):
         start = clock()
-        raw = solver.solve(payload, q0)
-        row.times_s.append(clock() - start)
-        valid = [q for q in solver.configurations(raw) if checker.valid(q, T)]
+        raw = solve(payload, q0)
+        stop = clock()
+        del raw
+        row.times_s.append(stop - start)
+    checker = Checker(robot, frame)
+    for T, payload, q0 in zip(targets, payloads, guesses, strict=True):
+        found = [np.array(q, dtype=float) for q in solver.configurations(solve(payload, q0))]
+        valid = [q for q in found if checker.valid(q, T)]
         row.successes += bool(valid)
         row.counts.append(_distinct(valid))
 

@@ -14,7 +14,7 @@ import pinocchio as pin
 
 from kinframe.exceptions import KinframeError
 
-__all__ = ["REASONS", "IKResult", "Target", "new_result"]
+__all__ = ["REASONS", "IKResult", "Target"]
 
 #: Why a solver returned no solution.
 REASONS = (
@@ -85,7 +85,7 @@ class Target:
         return self.rotation is not None or self.phi is not None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class IKResult:
     """What an IK solver found.
 
@@ -128,34 +128,3 @@ class IKResult:
                 f"no IK solution: {self.reason or 'unknown'}", reason=self.reason or ""
             )
         return self.solutions[0]
-
-
-def new_result(
-    solutions: list[np.ndarray],
-    reason: str | None,
-    position_error: float,
-    orientation_error: float,
-    iterations: int,
-    method: str,
-    details: dict,
-) -> IKResult:
-    """``IKResult(solutions, reason, …)`` for closed-form hot paths, all fields positional.
-
-    A frozen dataclass's ``__init__`` sets each field through ``object.__setattr__``; one
-    update of the instance dict is the same object for half the cost (about 0.5 µs of a
-    closed-form solve of about 8 µs).
-    """
-    result = _new_object(IKResult)
-    result.__dict__.update(
-        solutions=solutions,
-        reason=reason,
-        position_error=position_error,
-        orientation_error=orientation_error,
-        iterations=iterations,
-        method=method,
-        details=details,
-    )
-    return result
-
-
-_new_object = object.__new__

@@ -39,7 +39,7 @@ def closed_form_solver(robot: Robot, frame: str | None = None):
     """
     frame = frame or robot.default_frame
     # Closed-form solvers precompute their geometry: one per (robot, frame), kept by the robot.
-    key = ("closed_form", frame)
+    key = (_CLOSED_FORM, frame)
     cache = robot.solver_cache
     if key in cache:  # the hot path
         return cache[key]
@@ -89,6 +89,15 @@ def solve_ik(
     if method not in METHODS:
         raise KinframeError(f"unknown IK method {method!r}; use one of {', '.join(METHODS)}")
     frame = frame or robot.default_frame
+    if method == "auto" and type(target) is np.ndarray:
+        # The hot path (a 4×4 pose for a UR arm: a few µs in all): a cached closed-form solver
+        # that takes the pose as it is, and a result that needs no numeric retry.
+        solver = robot.solver_cache.get((_CLOSED_FORM, frame))
+        if getattr(solver, "accepts_pose_matrix", False) and target.shape == (4, 4):
+            result = solver.solve(target, q0)
+            if result.reason is None or not _retry_numeric(result):
+                return result
+            return _solve_numeric(robot, target, frame, method, q0, options)
     if method in ("auto", "analytic"):
         solver = closed_form_solver(robot, frame)
         if solver is None and method == "analytic":
@@ -119,17 +128,24 @@ def solve_ik(
             # "auto" answers a redundant goal (infinitely many solutions) with one numeric
             # solution near q0, and retries numerically where the closed form says it may have
             # missed a singular pose; "analytic" reports what the closed form found.
-            if result is not None and (
-                method == "analytic"
-                or not (
-                    (result.reason or "").startswith("singular")
-                    or result.details.get("retry_numeric")
-                )
-            ):
+            if result is not None and (method == "analytic" or not _retry_numeric(result)):
                 return result
-        method = "dls"
+    return _solve_numeric(robot, target, frame, method, q0, options)
+
+
+_CLOSED_FORM = "closed_form"
+
+
+def _retry_numeric(result: IKResult) -> bool:
+    """True when "auto" should answer numerically what the closed form did not solve: a
+    redundant goal (infinitely many solutions), or a singular pose it may have missed."""
+    return (result.reason or "").startswith("singular") or bool(result.details.get("retry_numeric"))
+
+
+def _solve_numeric(robot, target, frame, method, q0, options) -> IKResult:
     from kinframe.ik.numeric import solve_numeric
 
     robot.frame_id(frame)
     q_ref = None if q0 is None else robot.check_q(q0)
+    method = "dls" if method in ("auto", "analytic") else method
     return solve_numeric(robot, as_target(target), frame, method=method, q0=q_ref, **options)

@@ -44,11 +44,11 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from kinframe._native import BranchSelector, pose_error
+from kinframe._native import BranchSelector, ClosedFormPath, pose_error
 from kinframe._native import finite_vector as _finite_vector
 from kinframe.exceptions import KinframeError, MissingExtraError
 from kinframe.ik.analytic.base import NoClosedFormError
-from kinframe.ik.base import IKResult, Target, new_result
+from kinframe.ik.base import IKResult, Target
 from kinframe.robot import Robot
 
 __all__ = [
@@ -258,7 +258,7 @@ class SubproblemSolver:
         # Only joints whose range does not hold that window need a limit check per solve.
         limited = np.flatnonzero((low < lo - TOL_LIMIT) | (low + _TWO_PI > hi + TOL_LIMIT))
         # The compiled post-processing of the backend's branches (wrap, limits, merge, order).
-        self._select = BranchSelector(
+        selector = BranchSelector(
             model.nq,
             g.idx_q,
             window_low if self._wrap else None,
@@ -267,9 +267,33 @@ class SubproblemSolver:
             hi[limited],
             tol_limit=TOL_LIMIT,
             tol_dedup=TOL_DEDUP,
-        ).select
+        )
+        self._select = selector.select
         # None: the reference is all zero (the selector's fast case).
         self._chain_neutral_ref = None if self._neutral_is_zero else self._chain_neutral
+        # The usual case of a solve (nothing flagged, the best branch exact) in one compiled
+        # call: backend, selection, Pinocchio FK check, result. It hands every other case to
+        # _solve_general, so verify_all solvers go there directly.
+        self._fast_finish = self._fast_solve = None
+        if not verify_all:
+            path = ClosedFormPath(
+                selector,
+                check=(
+                    _forward_kinematics,
+                    _update_frame_placement,
+                    model,
+                    self._data,
+                    self._fid,
+                    TOL_REFINE,
+                    TOL_NEAR,
+                ),
+                result=(IKResult, "subproblem", self._details_template()),
+                backend=self._backend.calculate_IK,
+                fallback=self._solve_general,
+                neutral=self._neutral,
+                neutral_ref=self._chain_neutral_ref,
+            )
+            self._fast_finish, self._fast_solve = path.finish, path.solve
 
     @classmethod
     def supports(cls, robot: Robot, frame: str | None = None) -> bool:
@@ -317,8 +341,15 @@ class SubproblemSolver:
                 orthonormal rotation).
             ConfigurationError: ``q_ref`` is not a configuration of the robot.
         """
+        if self._fast_solve is not None:
+            return self._fast_solve(target, q_ref)
+        return self._solve_general(target, q_ref, None)
+
+    def _solve_general(self, target: Target | np.ndarray, q_ref: object, raw: object) -> IKResult:
+        """:meth:`solve` for every case: ``raw`` is the backend's answer when the compiled
+        path already has it (it hands over whatever needs this path), else ``None``."""
         if type(target) is np.ndarray and target.shape == (4, 4) and target.dtype == np.float64:
-            T = target  # the fast path: validated by the FK check of the best solution
+            T = target  # validated by the FK check of the best solution
         else:
             T = self._pose(target)
         if q_ref is None:
@@ -326,7 +357,14 @@ class SubproblemSolver:
         else:
             base = self._reference(q_ref)
             chain_ref = base if self._chain_only else base[self._idx_q]
-        return self._finish(T, self._backend.calculate_IK(T), base, chain_ref, self.verify_all)
+        if raw is None:
+            raw = self._backend.calculate_IK(T)
+            if self._fast_finish is not None:
+                ref = self._chain_neutral_ref if chain_ref is None else chain_ref
+                result = self._fast_finish(raw.Q, raw.is_LS, T, base, ref)
+                if result is not None:
+                    return result
+        return self._finish(T, raw, base, chain_ref, self.verify_all)
 
     def solve_batch(
         self, poses: np.ndarray, q_ref: np.ndarray | None = None, *, workers: int = 1
@@ -367,32 +405,41 @@ class SubproblemSolver:
                 rows = [self._reference(Q_ref)] * n
             refs = [(q, q if self._chain_only else q[self._idx_q]) for q in rows]
         raws = self._backend.calculate_IK_batched(list(T), workers) if n else []
-        verify_all = self.verify_all
-        return [
-            self._finish(pose, raw, base, chain_ref, verify_all)
-            for pose, raw, (base, chain_ref) in zip(T, raws, refs, strict=True)
-        ]
+        verify_all, fast, neutral_ref = self.verify_all, self._fast_finish, self._chain_neutral_ref
+        results = []
+        for pose, raw, (base, chain_ref) in zip(T, raws, refs, strict=True):
+            result = None
+            if fast is not None:
+                ref = neutral_ref if chain_ref is None else chain_ref
+                result = fast(raw.Q, raw.is_LS, pose, base, ref)
+            if result is None:
+                result = self._finish(pose, raw, base, chain_ref, verify_all)
+            results.append(result)
+        return results
 
     # -- the work of one target -----------------------------------------------------------------
-    def _finish(
-        self, T: np.ndarray, raw, base: np.ndarray, chain_ref: np.ndarray | None, verify_all: bool
-    ) -> IKResult:
-        """The result for target ``T`` from the backend's branches ``raw``.
-
-        ``chain_ref`` is the reference over the chain's joints (``None``: the neutral one).
-        This is the hot path: every NumPy call costs 0.3–1 µs here, more than its arithmetic,
-        so a regular pose makes three compiled calls (the branch selection, Pinocchio's FK of
-        the best solution, the pose error) and builds the result.
-        """
-        Q = raw.Q  # the backend's read-only buffer: the selector copies the solutions out
-        flags = raw.is_LS.tolist()
-        details = {
+    def _details_template(self) -> dict:
+        return {
             "decomposition": self.family,
-            "backend_branches": len(flags),
+            "backend_branches": 0,
             "refined": 0,
             "dropped": 0,
             "rejected": 0,
         }
+
+    def _finish(
+        self, T: np.ndarray, raw, base: np.ndarray, chain_ref: np.ndarray | None, verify_all: bool
+    ) -> IKResult:
+        """The result for target ``T`` from the backend's branches ``raw``: the general path.
+
+        ``chain_ref`` is the reference over the chain's joints (``None``: the neutral one).
+        The usual case (no branch flagged, the best one exact) is done in one compiled call,
+        ``ClosedFormPath``, before this is reached, and gives the same result (tested).
+        """
+        Q = raw.Q  # the backend's read-only buffer: the selector copies the solutions out
+        flags = raw.is_LS.tolist()
+        details = self._details_template()
+        details["backend_branches"] = len(flags)
         if verify_all:
             Q = self._screen(Q, range(len(flags)), flags, base, T, details)
         elif True in flags:
@@ -419,7 +466,7 @@ class SubproblemSolver:
             self._check_pose(T)
             if not verify_all:
                 return self._finish(T, raw, base, chain_ref, True)
-        return new_result(
+        return IKResult(
             solutions, None, position_error, orientation_error, 0, "subproblem", details
         )
 

@@ -12,8 +12,9 @@ import pytest
 
 from kinframe import Robot
 from kinframe.exceptions import ConfigurationError, KinframeError, MissingExtraError
+from kinframe.ik import subproblem
 from kinframe.ik.analytic.base import NoClosedFormError
-from kinframe.ik.base import Target
+from kinframe.ik.base import IKResult, Target
 from kinframe.ik.subproblem import SubproblemSolver, chain_geometry
 
 try:
@@ -351,13 +352,25 @@ class _Doctored:
         raw = self.backend.calculate_IK(T)
         return _Answer(*self.change(raw.Q.copy(), raw.is_LS.copy(), T))
 
+    def __getattr__(self, name):
+        return getattr(self.backend, name)
+
+
+def doctored_solver(robot, change, monkeypatch) -> SubproblemSolver:
+    """A solver whose backend answers pass through ``change`` (the compiled path included)."""
+    real = subproblem._eaik_robot_class()
+    monkeypatch.setattr(
+        subproblem, "_eaik_robot_class", lambda: lambda *args: _Doctored(real(*args), change)
+    )
+    return SubproblemSolver(robot, "tool0")
+
 
 @requires_eaik
-def test_a_repeated_branch_is_returned_once(ur5, ur5_targets):
-    solver = SubproblemSolver(ur5, "tool0")
-    solver._backend = _Doctored(
-        solver._backend,
+def test_a_repeated_branch_is_returned_once(ur5, ur5_targets, monkeypatch):
+    solver = doctored_solver(
+        ur5,
         lambda Q, ls, T: (np.vstack([Q, Q[:2] + 1e-8]), np.append(ls, ls[:2])),
+        monkeypatch,
     )
     reference = ur5_solver(ur5)
     for q_true, T in ur5_targets[:30]:
@@ -371,7 +384,9 @@ def test_a_repeated_branch_is_returned_once(ur5, ur5_targets):
 
 
 @requires_eaik
-def test_an_unflagged_branch_that_misses_is_caught_when_it_is_the_best(ur5, ur5_targets):
+def test_an_unflagged_branch_that_misses_is_caught_when_it_is_the_best(
+    ur5, ur5_targets, monkeypatch
+):
     q_true, T = ur5_targets[1]
     q_true = np.mod(q_true + math.pi, 2 * math.pi) - math.pi  # the copy the solver returns
 
@@ -384,14 +399,92 @@ def test_an_unflagged_branch_that_misses_is_caught_when_it_is_the_best(ur5, ur5_
         ls[k] = False
         return Q, ls
 
-    solver = SubproblemSolver(ur5, "tool0")
-    solver._backend = _Doctored(solver._backend, nudge)
+    solver = doctored_solver(ur5, nudge, monkeypatch)
     result = solver.solve(T, q_ref=q_true)
     expected = ur5_solver(ur5).solve(T, q_ref=q_true)
     assert result.details["refined"] == 1
     assert max(result.position_error, result.orientation_error) <= 1e-10
     assert same_set(result.solutions, expected.solutions)
     assert same_posture(result.q, q_true)
+
+
+# -- the compiled path against the general one --------------------------------------------------
+def general_path(solver: SubproblemSolver, T: np.ndarray, q_ref: np.ndarray | None):
+    """The result of the Python path alone (what the compiled path must reproduce)."""
+    base = solver._neutral if q_ref is None else q_ref
+    chain_ref = None if q_ref is None else q_ref[solver._idx_q]
+    return solver._finish(T, solver._backend.calculate_IK(T), base, chain_ref, False)
+
+
+@requires_eaik
+def test_the_compiled_path_gives_what_the_general_path_gives(ur5, ur5_targets):
+    solver = ur5_solver(ur5)
+    flagged = 0
+    for q_true, T in ur5_targets:
+        flagged += bool(solver._backend.calculate_IK(T).is_LS.any())
+        for q_ref in (None, q_true):
+            fast, slow = solver.solve(T, q_ref=q_ref), general_path(solver, T, q_ref)
+            assert type(fast) is IKResult
+            assert len(fast.solutions) == len(slow.solutions)
+            for a, b in zip(fast.solutions, slow.solutions, strict=True):
+                np.testing.assert_array_equal(a, b)
+            assert (fast.reason, fast.method, fast.iterations) == (None, "subproblem", 0)
+            assert fast.position_error == slow.position_error
+            assert fast.orientation_error == slow.orientation_error
+            assert fast.details == slow.details
+    assert flagged > N_TARGETS // 10  # the flagged-branch screening was exercised too
+
+
+@requires_eaik
+def test_compiled_solutions_are_independent_writable_rows(ur5, ur5_targets):
+    result = ur5_solver(ur5).solve(ur5_targets[0][1])
+    first, second = result.solutions[0], result.solutions[1].copy()
+    first[:] = 0.0
+    np.testing.assert_array_equal(result.solutions[1], second)
+
+
+@requires_eaik
+def test_inputs_the_compiled_path_does_not_take_go_the_general_way(ur5, ur5_targets):
+    solver = ur5_solver(ur5)
+    q_true, T = ur5_targets[2]
+    expected = solver.solve(T, q_ref=q_true)
+    for target, q_ref in [
+        (Target.from_transform(T), q_true),
+        (T.tolist(), q_true),
+        (T, q_true.tolist()),
+        (np.asfortranarray(T), q_true),
+        (T, q_ref_f32 := q_true.astype(np.float32)),
+    ]:
+        result = solver.solve(target, q_ref=q_ref)
+        assert len(result.solutions) == len(expected.solutions)
+        tol = 1e-6 if q_ref is q_ref_f32 else 0.0
+        for a, b in zip(result.solutions, expected.solutions, strict=True):
+            np.testing.assert_allclose(a, b, rtol=0, atol=tol)
+
+
+def test_the_compiled_path_needs_a_result_class_with_slots(ur5):
+    from dataclasses import dataclass
+
+    from kinframe._native import BranchSelector, ClosedFormPath
+
+    @dataclass
+    class Plain:
+        solutions: list
+        reason: object
+        position_error: float
+        orientation_error: float
+        iterations: int
+        method: str
+        details: dict
+
+    selector = BranchSelector(6, range(6))
+    check = (pin.forwardKinematics, pin.updateFramePlacement, ur5.model, ur5.data, 1, 1e-10, 1e-6)
+    with pytest.raises(TypeError, match="__slots__ field solutions"):
+        ClosedFormPath(selector, check, (Plain, "x", {}))
+    with pytest.raises(TypeError, match="check is"):
+        ClosedFormPath(selector, check[:5], (IKResult, "x", {}))
+    with pytest.raises(ValueError, match="needs a backend, a fallback"):
+        ClosedFormPath(selector, check, (IKResult, "x", {}), backend=print)
 
 
 # -- many targets at once -----------------------------------------------------------------------
