@@ -27,8 +27,8 @@ Protocol:
       eps tightened to 1e-6 so that its answers can meet the success tolerances, and the
       converged angles moved by 2π into the joint limits, which the loop itself ignores);
     * each solver first solves the first few targets untimed (warm-up);
-    * kinframe's closed form is also timed as one ``solve_batch`` call over all targets (best
-      of three), reported as that time / N for every target.
+    * kinframe's closed form is also timed as one ``solve_batch`` call over all targets
+      (``BATCH_WORKERS`` threads, best of three), reported as that time / N for every target.
 
 Every peer is optional: one that is not installed prints a line and is skipped.
 """
@@ -496,9 +496,18 @@ def _distinct(configurations: list[np.ndarray]) -> int:
 
 
 def run_solver(
-    solver: Solver, robot: kinframe.Robot, frame: str, targets, guesses, row: Row
+    solver: Solver,
+    robot: kinframe.Robot,
+    frame: str,
+    targets,
+    guesses,
+    row: Row,
+    interleave: bool = False,
 ) -> None:
     """Time ``solver`` on every target, then judge its answers.
+
+    ``interleave``: one pass instead, each answer checked right after its call (the protocol
+    of earlier rounds, kept to compare with; it times the solvers with cold caches).
 
     Two passes over the same targets and guesses. The timed pass does nothing but call the
     solver: payloads are prepared before it and each answer is freed after its clock stops
@@ -514,13 +523,22 @@ def run_solver(
         solver.solve(solver.prepare(T), q0)
     payloads = [solver.prepare(T) for T in targets]
     solve = solver.solve
+    checker = Checker(robot, frame)
+    if interleave:
+        for T, payload, q0 in zip(targets, payloads, guesses, strict=True):
+            start = clock()
+            raw = solve(payload, q0)
+            row.times_s.append(clock() - start)
+            valid = [q for q in solver.configurations(raw) if checker.valid(q, T)]
+            row.successes += bool(valid)
+            row.counts.append(_distinct(valid))
+        return
     for payload, q0 in zip(payloads, guesses, strict=True):
         start = clock()
         raw = solve(payload, q0)
         stop = clock()
         del raw
         row.times_s.append(stop - start)
-    checker = Checker(robot, frame)
     for T, payload, q0 in zip(targets, payloads, guesses, strict=True):
         found = [np.array(q, dtype=float) for q in solver.configurations(solve(payload, q0))]
         valid = [q for q in found if checker.valid(q, T)]
@@ -529,6 +547,9 @@ def run_solver(
 
 
 BATCH = "kinframe closed-form, batch"
+# One: on this project's 2-core machine the batched backend on 2 threads is slower per target
+# (about 10 µs against 7) than the compiled path per target, which the batch then is.
+BATCH_WORKERS = 1
 BATCH_REPEATS = 3  # the batch is timed whole; the best of these runs counts
 
 
@@ -543,12 +564,13 @@ def run_batch(robot: kinframe.Robot, frame: str, targets, row: Row) -> bool:
         return False
     sp = SubproblemSolver(robot, frame)
     poses = np.array(targets)
-    sp.solve_batch(poses[:WARM_UP])
+    workers = BATCH_WORKERS
+    sp.solve_batch(poses[:WARM_UP], workers=workers)
     clock = time.perf_counter
     best = math.inf
     for _ in range(BATCH_REPEATS):
         start = clock()
-        results = sp.solve_batch(poses)
+        results = sp.solve_batch(poses, workers=workers)
         best = min(best, clock() - start)
     row.times_s = [best / len(poses)] * len(poses)
     checker = Checker(robot, frame)
@@ -559,7 +581,9 @@ def run_batch(robot: kinframe.Robot, frame: str, targets, row: Row) -> bool:
     return True
 
 
-def bench_robot(case: RobotCase, n: int, seed: int, wanted: set[str] | None) -> list[Row]:
+def bench_robot(
+    case: RobotCase, n: int, seed: int, wanted: set[str] | None, interleave: bool = False
+) -> list[Row]:
     robot = kinframe.load_robot(case.name, locked_joints=case.locked)
     rng = np.random.default_rng(seed)
     configurations = [robot.random_configuration(rng) for _ in range(n)]
@@ -570,12 +594,19 @@ def bench_robot(case: RobotCase, n: int, seed: int, wanted: set[str] | None) -> 
     for solver in solvers_for(robot, case, wanted):
         row = Row(solver.name, case.name, solver.kind, solver.version, n, note=solver.note)
         t0 = time.perf_counter()
-        run_solver(solver, robot, case.frame, targets, guesses, row)
+        run_solver(solver, robot, case.frame, targets, guesses, row, interleave)
         print(f"  {solver.name}: {time.perf_counter() - t0:.1f} s")
         rows.append(row)
     if not wanted or any(w in BATCH.lower() for w in wanted):
         version = f"kinframe {_version('kinframe')}, eaik {_version('EAIK')}"
-        row = Row(BATCH, case.name, "closed-form", version, n, note="time per target")
+        row = Row(
+            BATCH,
+            case.name,
+            "closed-form",
+            version,
+            n,
+            note=f"time per target, {BATCH_WORKERS} thread(s)",
+        )
         t0 = time.perf_counter()
         if run_batch(robot, case.frame, targets, row):
             print(f"  {BATCH}: {time.perf_counter() - t0:.1f} s")
@@ -617,6 +648,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--solvers", default="", help="comma-separated substrings of solver names to run"
     )
+    parser.add_argument(
+        "--interleave",
+        action="store_true",
+        help="check each answer right after its call (earlier rounds' protocol; cold caches)",
+    )
     args = parser.parse_args(argv)
     if args.targets < 1:
         parser.error("--targets must be at least 1")
@@ -632,7 +668,7 @@ def main(argv: list[str] | None = None) -> int:
     rows: list[Row] = []
     for case in CASES:
         if case.name in names:
-            rows.extend(bench_robot(case, args.targets, args.seed, wanted))
+            rows.extend(bench_robot(case, args.targets, args.seed, wanted, args.interleave))
     results = [r.as_json() for r in rows]
     print()
     print_table(results)

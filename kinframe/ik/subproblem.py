@@ -29,10 +29,13 @@ Conventions of the results:
       them (see :class:`SubproblemSolver`); coinciding branches are merged;
     * only solutions within the joint limits are returned, nearest to ``q_ref`` first.
 
-Speed: a solve is one backend call (about 4 µs for a UR5) plus four NumPy calls on the
-(≤ 8)×6 array of branches, one Pinocchio FK of the best solution and Python floats, about
-14 µs in all; :meth:`SubproblemSolver.solve_batch` makes one backend call for many targets.
-``benchmarks/ik_peers.py`` measures both against the compiled peers (benchmarks/README.md).
+Speed: the usual solve (a 4×4 target, no branch that needs Newton steps) is one compiled
+call, :class:`kinframe._native.ClosedFormPath`: the backend (about 4 µs for a UR5), Pinocchio
+FK of each flagged branch, the selection of the solutions (wrap, limits, merge, order) and
+Pinocchio FK of the best one, about 7 µs in all. Every other case (``verify_all``, a
+:class:`Target` or list, Newton steps, no solution, a best branch that misses) takes the general
+path, :meth:`SubproblemSolver._finish`, which gives the same results (tested).
+``benchmarks/ik_peers.py`` measures it against the compiled peers (benchmarks/README.md).
 """
 
 from __future__ import annotations
@@ -369,13 +372,18 @@ class SubproblemSolver:
     def solve_batch(
         self, poses: np.ndarray, q_ref: np.ndarray | None = None, *, workers: int = 1
     ) -> list[IKResult]:
-        """:meth:`solve` for many 4×4 targets: one backend call for all of them.
+        """:meth:`solve` for many 4×4 targets, on ``workers`` threads.
+
+        With one worker this is :meth:`solve` per target (the compiled path; the backend's
+        batched call costs more per target on one thread). With more, one backend call
+        spreads the targets over that many threads and each answer is finished as
+        :meth:`solve` finishes it.
 
         Args:
             poses: world-frame target poses, shape (N, 4, 4) [m].
             q_ref: one reference configuration (``nq``) for every target, one per target
                 (N × ``nq``), or ``None`` for the neutral configuration.
-            workers: threads the backend spreads the targets over.
+            workers: threads the backend spreads the targets over (1: none).
 
         Returns:
             One :class:`~kinframe.ik.base.IKResult` per target, equal to :meth:`solve`'s.
@@ -392,7 +400,7 @@ class SubproblemSolver:
             raise KinframeError(f"workers is a positive number of threads, got {workers!r}")
         n = len(T)
         if q_ref is None:
-            refs = [(self._neutral, None)] * n
+            rows = None
         else:
             Q_ref = np.asarray(q_ref, dtype=float)
             if Q_ref.ndim == 2 and Q_ref.shape[0] != n:
@@ -403,6 +411,14 @@ class SubproblemSolver:
                 rows = [self._reference(q) for q in Q_ref]
             else:
                 rows = [self._reference(Q_ref)] * n
+        if workers == 1:
+            solve = self.solve
+            if rows is None:
+                return [solve(pose) for pose in T]
+            return [solve(pose, q) for pose, q in zip(T, rows, strict=True)]
+        if rows is None:
+            refs = [(self._neutral, None)] * n
+        else:
             refs = [(q, q if self._chain_only else q[self._idx_q]) for q in rows]
         raws = self._backend.calculate_IK_batched(list(T), workers) if n else []
         verify_all, fast, neutral_ref = self.verify_all, self._fast_finish, self._chain_neutral_ref

@@ -497,7 +497,7 @@ def test_a_batch_gives_what_one_by_one_gives(ur5, ur5_targets):
     poses = np.array([T for _, T in ur5_targets[:40]] + [singular, far_pose])
     q_refs = np.array([q for q, _ in ur5_targets[40:82]])
     solver = ur5_solver(ur5)
-    for q_ref, workers in ((None, 1), (q_refs[0], 2), (q_refs, 1)):
+    for q_ref, workers in ((None, 1), (None, 2), (q_refs[0], 2), (q_refs, 1), (q_refs, 2)):
         batch = solver.solve_batch(poses, q_ref=q_ref, workers=workers)
         assert len(batch) == len(poses)
         for k, (T, result) in enumerate(zip(poses, batch, strict=True)):
