@@ -163,6 +163,21 @@ def _peer_set(ur5, T, raw_solutions):
 
 
 @requires_eaik
+def test_the_numeric_solver_lands_on_one_of_the_closed_form_solutions(ur5, ur5_targets):
+    from kinframe.ik.numeric import solve_numeric
+
+    solver = ur5_solver(ur5)
+    rng = np.random.default_rng(11)
+    for i, (_, T) in enumerate(ur5_targets[:60]):
+        closed = solver.solve(T).solutions
+        numeric = solve_numeric(
+            ur5, Target.from_transform(T), "tool0", q0=ur5.random_configuration(rng), seed=i
+        )
+        assert numeric.success, numeric.reason
+        assert any(same_posture(numeric.q, q) for q in closed)
+
+
+@requires_eaik
 def test_solution_set_equals_eaik_hp_robot(ur5, ur5_targets):
     from eaik.IK_HP import HPRobot
 
