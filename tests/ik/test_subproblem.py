@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import sys
 from functools import cache
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -421,6 +422,37 @@ def test_an_unflagged_branch_that_misses_is_caught_when_it_is_the_best(
     assert max(result.position_error, result.orientation_error) <= 1e-10
     assert same_set(result.solutions, expected.solutions)
     assert same_posture(result.q, q_true)
+
+
+# -- other 6R families ------------------------------------------------------------------------
+SPHERICAL_WRIST_URDF = Path(__file__).parents[1] / "data" / "spherical_wrist_6r.urdf"
+
+
+@requires_eaik
+def test_a_spherical_wrist_arm_is_detected_and_solved_in_closed_form():
+    from kinframe import load_robot
+
+    robot = load_robot(str(SPHERICAL_WRIST_URDF))
+    solver = SubproblemSolver(robot, "tool")
+    assert "SPHERICAL" in solver.family
+    rng = np.random.default_rng(5)
+    counts = []
+    for _ in range(200):
+        q_true = robot.random_configuration(rng)
+        T = robot.fk(q_true, "tool").copy()
+        result = solver.solve(T)
+        assert result.success
+        assert 1 <= len(result.solutions) <= 8
+        counts.append(len(result.solutions))
+        for q in result.solutions:
+            assert max(pose_errors(robot, q, T, "tool")) <= TOL
+            assert robot.within_limits(q, tol=0.0), robot.limit_violations(q, tol=0.0)
+        # The configuration that made the target is one of them (narrow limits included).
+        assert any(same_posture(q, q_true) for q in result.solutions)
+    assert max(counts) == 8 and min(counts) < 8  # limits cut some branches, not all
+    from kinframe import solve_ik
+
+    assert solve_ik(robot, T, "tool").method == "subproblem"  # picked by the public entry point
 
 
 # -- the compiled path against the general one --------------------------------------------------
