@@ -172,9 +172,10 @@ class SubproblemSolver:
     """All closed-form IK solutions of one frame of a 6R arm, by subproblem decomposition.
 
     The geometry is detected from the model (see :func:`chain_geometry`) and handed to the
-    compiled ``eaik`` backend once; :meth:`solve` then costs one backend call plus a fixed
-    handful of array operations. The backend's forward kinematics are checked against
-    Pinocchio's when the solver is built, so a wrongly read geometry fails there, not in a solve.
+    compiled ``eaik`` backend once; :meth:`solve` then costs one backend call plus a compiled
+    post-processing (``kinframe._native``, see the module docstring). The backend's forward
+    kinematics are checked against Pinocchio's when the solver is built, so a wrongly read
+    geometry fails there, not in a solve.
 
     Verification. The backend flags a branch as least-squares when one of its subproblems had
     no exact solution. By default (``verify_all=False``) the branches it does not flag are
