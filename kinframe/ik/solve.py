@@ -29,10 +29,11 @@ def as_target(target: Target | np.ndarray | Sequence[float]) -> Target:
 def closed_form_solver(robot: Robot, frame: str | None = None):
     """The closed-form solver for ``robot``'s ``frame``, or ``None`` when none applies.
 
-    Chapter robots get the solvers of :mod:`kinframe.ik.analytic` (detected from the planar
-    structure of the model, or Roger and the Rhino by name); 6R arms that subproblem
-    decomposition solves (the UR family, spherical wrists) get :mod:`kinframe.ik.subproblem`
-    when its compiled backend is installed.
+    Every choice is read from the model's structure (joint types, axes, placements): the
+    chapter's kinds of chain get the solvers of :mod:`kinframe.ik.analytic` (planar chains,
+    Roger's arms, Rhino-like 5R arms, see :func:`~kinframe.ik.analytic.analytic_solver`); 6R
+    arms that subproblem decomposition solves (the UR family, spherical wrists) get
+    :mod:`kinframe.ik.subproblem` when its compiled backend is installed.
 
     Raises:
         FrameNotFoundError: ``frame`` is not a frame of the model.

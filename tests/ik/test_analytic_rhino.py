@@ -104,6 +104,22 @@ def test_an_edited_urdf_keeps_working(tmp_path, rng):
     _round_trips(robot, edited, rng, 300)
 
 
+def test_a_rhino_structure_under_other_names_is_detected(tmp_path, rng):
+    # The solver is picked by the chain's structure, not by the robot's or the joints' names.
+    text = (urdf_dir() / "rhino_xr.urdf").read_text().replace(
+        '<robot name="rhino_xr">', '<robot name="my_five_joint_arm">'
+    )
+    for k, joint in enumerate(("waist", "shoulder", "elbow", "wrist_pitch", "wrist_roll")):
+        text = text.replace(f'<joint name="{joint}"', f'<joint name="axis_{k + 1}"')
+    path = tmp_path / "my_five_joint_arm.urdf"
+    path.write_text(text)
+    robot = Robot.from_urdf(path, default_frame="tool")
+    assert robot.name == "my_five_joint_arm"
+    solver = analytic_solver(robot)
+    assert isinstance(solver, RhinoXRSolver)
+    _round_trips(robot, solver, rng, 100)
+
+
 # -- pitch and roll ---------------------------------------------------------------------------
 def test_pitch_and_roll_at_home(rhino):
     pitch, roll = gripper_pitch_roll(rhino, rhino.neutral())

@@ -20,6 +20,7 @@ from kinframe.ik.analytic.planar import PlanarSolver, TwoLinkIK, planar_2r_ik_ba
 from kinframe.ik.analytic.rhino import RhinoDH, RhinoXRSolver, gripper_pitch_roll
 from kinframe.ik.analytic.roger import (
     ARMS,
+    EYE_FRAMES,
     RogerArmSolver,
     VergenceError,
     eyes_to_point,
@@ -54,10 +55,14 @@ __all__ = [
 def analytic_solver(robot: Robot, frame: str | None = None) -> AnalyticSolver | None:
     """The closed-form solver for ``frame`` of ``robot``, or ``None`` when there is none.
 
-    The Rhino XR and Roger are recognised by ``robot.spec.name`` (their solvers still read every
-    dimension from the model); any other robot gets a :class:`PlanarSolver` when the chain that
-    moves ``frame`` is a planar ``R``, ``RP``, ``RR`` or ``RRR`` chain, detected from the joint
-    types, axes and placements of the Pinocchio model.
+    Every candidate reads the structure of the Pinocchio model (joint types, axes and
+    placements) and declines a chain it does not solve; the first that accepts is used:
+
+    * :class:`RogerArmSolver`: a hand of a robot with Roger's two verging eyes (the frames
+      ``left_eye``/``right_eye`` and ``left_hand``/``right_hand``) on a planar 2R arm;
+    * :class:`RhinoXRSolver`: a five-joint waist, shoulder, elbow, wrist-pitch, wrist-roll
+      chain placed by DH rows (the Rhino XR's structure, whatever its lengths);
+    * :class:`PlanarSolver`: a planar ``R``, ``RP``, ``RR`` or ``RRR`` chain.
 
     Args:
         robot: the robot.
@@ -68,13 +73,20 @@ def analytic_solver(robot: Robot, frame: str | None = None) -> AnalyticSolver | 
     """
     frame = robot.default_frame if frame is None else frame
     robot.frame_id(frame)
-    name = robot.spec.name
-    try:
-        if name == "rhino_xr":
-            return RhinoXRSolver(robot, frame)
-        if name == "roger" and frame in ARMS.values():
-            arm = next(side for side, hand in ARMS.items() if hand == frame)
-            return RogerArmSolver(robot, arm)
-        return PlanarSolver(robot, frame)
-    except NoClosedFormError:
-        return None
+    for candidate in _CANDIDATES:
+        try:
+            return candidate(robot, frame)
+        except NoClosedFormError:
+            continue
+    return None
+
+
+def _roger_arm(robot: Robot, frame: str) -> RogerArmSolver:
+    arm = next((side for side, hand in ARMS.items() if hand == frame), None)
+    model = robot.model
+    if arm is None or not all(model.existFrame(eye) for eye in EYE_FRAMES):
+        raise NoClosedFormError(robot.name, frame, "not a hand of a robot with Roger's eyes")
+    return RogerArmSolver(robot, arm)
+
+
+_CANDIDATES = (_roger_arm, RhinoXRSolver, PlanarSolver)
