@@ -167,6 +167,8 @@ def cmd_ik(args: argparse.Namespace) -> int:
         )
     else:
         _print_ik(robot, frame, target, result, solutions, shown, checks, family)
+        if args.method == "auto" and result.method not in ("analytic", "subproblem"):
+            _closed_form_hint(robot, frame)
     if not reachable:
         raise UnreachableTargetError(
             f"{robot.name}: target {fmt_vector(target.position, 4)} m has no IK solution: "
@@ -174,6 +176,24 @@ def cmd_ik(args: argparse.Namespace) -> int:
             reason=result.reason or "",
         )
     return 0
+
+
+def _closed_form_hint(robot, frame: str) -> None:
+    """Say so when a numeric answer stands in for every closed-form solution of a 6R arm
+    only because the optional backend is missing."""
+    from kinframe.ik.analytic import NoClosedFormError
+    from kinframe.ik.subproblem import EXTRA, backend_available, chain_geometry
+
+    if backend_available():
+        return
+    try:
+        chain_geometry(robot, frame)
+    except NoClosedFormError:
+        return
+    print(
+        f"  note: {robot.name} is a 6R arm; for every closed-form solution (up to 8) install "
+        f"the backend: pip install 'kinframe[{EXTRA}]'"
+    )
 
 
 #: Solver details worth printing in JSON (the rest are solver internals).

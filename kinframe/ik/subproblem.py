@@ -40,6 +40,7 @@ path, :meth:`SubproblemSolver._finish`, which gives the same results (tested).
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -61,6 +62,7 @@ __all__ = [
     "TOL_REFINE",
     "ChainGeometry",
     "SubproblemSolver",
+    "backend_available",
     "chain_geometry",
 ]
 
@@ -91,6 +93,11 @@ _update_frame_placement = pin.updateFramePlacement
 # Joint models that turn about one fixed axis with one configuration entry. Continuous joints
 # (nq = 2, cos/sin) and helical or prismatic joints are outside the 6R closed forms.
 _REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
+
+
+def backend_available() -> bool:
+    """True when the compiled ``eaik`` backend is installed (``kinframe[fast-ik]``)."""
+    return importlib.util.find_spec("eaik") is not None
 
 
 def _eaik_robot_class():

@@ -129,3 +129,29 @@ def test_distinct_numeric_solutions_and_a_self_motion_family(capsys):
             assert robot.within_limits(q)
         gaps = [np.linalg.norm(a - b) for i, a in enumerate(solutions) for b in solutions[i + 1 :]]
         assert min(gaps) > 1e-3  # pairwise distinct
+
+
+UR5_POSE = ("--target", "0.4", "0.2", "0.3", "--rpy", "pi", "0", "0")
+
+
+def test_without_the_backend_a_6r_answer_says_how_to_get_every_solution(capsys, monkeypatch):
+    from kinframe.exceptions import MissingExtraError
+    from kinframe.ik import subproblem
+
+    def missing():
+        raise MissingExtraError("eaik", subproblem.EXTRA)
+
+    monkeypatch.setattr(subproblem, "_eaik_robot_class", missing)
+    monkeypatch.setattr(subproblem, "backend_available", lambda: False)
+    code, out, _ = run(
+        capsys, "ik", "ur5", "--target", "0.4", "0.2", "0.3", "--rpy", "pi", "0", "0"
+    )
+    assert code == 0
+    assert "(dls, 1 solution)" in out
+    assert "pip install 'kinframe[fast-ik]'" in out
+    # With the backend: every closed-form solution, and no note.
+    monkeypatch.undo()
+    code, out, _ = run(
+        capsys, "ik", "ur5", "--target", "0.4", "0.2", "0.3", "--rpy", "pi", "0", "0"
+    )
+    assert "(subproblem, 8 solutions)" in out and "note:" not in out

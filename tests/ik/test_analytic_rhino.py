@@ -106,8 +106,10 @@ def test_an_edited_urdf_keeps_working(tmp_path, rng):
 
 def test_a_rhino_structure_under_other_names_is_detected(tmp_path, rng):
     # The solver is picked by the chain's structure, not by the robot's or the joints' names.
-    text = (urdf_dir() / "rhino_xr.urdf").read_text().replace(
-        '<robot name="rhino_xr">', '<robot name="my_five_joint_arm">'
+    text = (
+        (urdf_dir() / "rhino_xr.urdf")
+        .read_text()
+        .replace('<robot name="rhino_xr">', '<robot name="my_five_joint_arm">')
     )
     for k, joint in enumerate(("waist", "shoulder", "elbow", "wrist_pitch", "wrist_roll")):
         text = text.replace(f'<joint name="{joint}"', f'<joint name="axis_{k + 1}"')
