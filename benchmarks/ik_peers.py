@@ -529,9 +529,7 @@ def run_solver(
             start = clock()
             raw = solve(payload, q0)
             row.times_s.append(clock() - start)
-            valid = [q for q in solver.configurations(raw) if checker.valid(q, T)]
-            row.successes += bool(valid)
-            row.counts.append(_distinct(valid))
+            _judge(row, checker, T, solver.configurations(raw))
         return
     for payload, q0 in zip(payloads, guesses, strict=True):
         start = clock()
@@ -540,10 +538,14 @@ def run_solver(
         del raw
         row.times_s.append(stop - start)
     for T, payload, q0 in zip(targets, payloads, guesses, strict=True):
-        found = [np.array(q, dtype=float) for q in solver.configurations(solve(payload, q0))]
-        valid = [q for q in found if checker.valid(q, T)]
-        row.successes += bool(valid)
-        row.counts.append(_distinct(valid))
+        _judge(row, checker, T, solver.configurations(solve(payload, q0)))
+
+
+def _judge(row: Row, checker: Checker, T: np.ndarray, configurations) -> None:
+    """Count one target: solved when a configuration is valid, and its distinct postures."""
+    valid = [q for q in configurations if checker.valid(q, T)]
+    row.successes += bool(valid)
+    row.counts.append(_distinct(valid))
 
 
 BATCH = "kinframe closed-form, batch"
@@ -575,9 +577,7 @@ def run_batch(robot: kinframe.Robot, frame: str, targets, row: Row) -> bool:
     row.times_s = [best / len(poses)] * len(poses)
     checker = Checker(robot, frame)
     for T, result in zip(targets, results, strict=True):
-        valid = [q for q in result.solutions if checker.valid(q, T)]
-        row.successes += bool(valid)
-        row.counts.append(_distinct(valid))
+        _judge(row, checker, T, result.solutions)
     return True
 
 

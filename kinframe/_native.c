@@ -453,6 +453,24 @@ PyDoc_STRVAR(select_doc,
 "(stable: ties keep the row order).\n"
 "rejected counts rows outside the limits, dropped rows with non-finite angles.");
 
+/* base (nq values) and ref (k values, or NULL for None) as new references; -1 on error. */
+static int
+base_and_ref(BranchSelector *sel, PyObject *base_obj, PyObject *ref_obj, PyArrayObject **base,
+             PyArrayObject **ref)
+{
+    *ref = NULL;
+    *base = as_vector(base_obj, sel->nq, "base");
+    if (*base == NULL) return -1;
+    if (ref_obj != Py_None) {
+        *ref = as_vector(ref_obj, sel->k, "ref");
+        if (*ref == NULL) {
+            Py_CLEAR(*base);
+            return -1;
+        }
+    }
+    return 0;
+}
+
 static PyObject *
 BranchSelector_select(BranchSelector *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -460,22 +478,12 @@ BranchSelector_select(BranchSelector *self, PyObject *const *args, Py_ssize_t na
         PyErr_SetString(PyExc_TypeError, "select takes (Q, base) or (Q, base, ref)");
         return NULL;
     }
-    PyArrayObject *base = as_vector(args[1], self->nq, "base");
-    if (base == NULL) return NULL;
-    PyArrayObject *ref = NULL;
-    if (nargs == 3 && args[2] != Py_None) {
-        ref = as_vector(args[2], self->k, "ref");
-        if (ref == NULL) {
-            Py_DECREF(base);
-            return NULL;
-        }
-    }
     if (self->idx_q == NULL) {
         PyErr_SetString(PyExc_RuntimeError, "BranchSelector is not initialised");
-        Py_DECREF(base);
-        Py_XDECREF(ref);
         return NULL;
     }
+    PyArrayObject *base, *ref;
+    if (base_and_ref(self, args[1], nargs == 3 ? args[2] : Py_None, &base, &ref) < 0) return NULL;
     PyArrayObject *Qa = as_branches(self, args[0]);
     PyObject *solutions = NULL;
     Py_ssize_t rejected, dropped;
@@ -902,16 +910,9 @@ ClosedFormPath_finish(ClosedFormPath *self, PyObject *const *args, Py_ssize_t na
         PyErr_SetString(PyExc_RuntimeError, "ClosedFormPath is not initialised");
         return NULL;
     }
-    PyArrayObject *base = as_vector(args[3], self->selector->nq, "base");
-    if (base == NULL) return NULL;
-    PyArrayObject *ref = NULL;
-    if (nargs == 5 && args[4] != Py_None) {
-        ref = as_vector(args[4], self->selector->k, "ref");
-        if (ref == NULL) {
-            Py_DECREF(base);
-            return NULL;
-        }
-    }
+    PyArrayObject *base, *ref;
+    if (base_and_ref(self->selector, args[3], nargs == 5 ? args[4] : Py_None, &base, &ref) < 0)
+        return NULL;
     PyObject *result = finish_core(self, args[0], args[1], args[2],
                                    (const double *)PyArray_DATA(base),
                                    ref == NULL ? NULL : (const double *)PyArray_DATA(ref));

@@ -363,19 +363,10 @@ class SubproblemSolver:
             T = target  # validated by the FK check of the best solution
         else:
             T = self._pose(target)
-        if q_ref is None:
-            base, chain_ref = self._neutral, None
-        else:
-            base = self._reference(q_ref)
-            chain_ref = base if self._chain_only else base[self._idx_q]
+        base, chain_ref = self._bases(None if q_ref is None else self._reference(q_ref))
         if raw is None:
-            raw = self._backend.calculate_IK(T)
-            if self._fast_finish is not None:
-                ref = self._chain_neutral_ref if chain_ref is None else chain_ref
-                result = self._fast_finish(raw.Q, raw.is_LS, T, base, ref)
-                if result is not None:
-                    return result
-        return self._finish(T, raw, base, chain_ref, self.verify_all)
+            return self._answer(T, self._backend.calculate_IK(T), base, chain_ref)
+        return self._finish(T, raw, base, chain_ref, self.verify_all)  # the compiled path declined
 
     def solve_batch(
         self, poses: np.ndarray, q_ref: np.ndarray | None = None, *, workers: int = 1
@@ -424,24 +415,32 @@ class SubproblemSolver:
             if rows is None:
                 return [solve(pose) for pose in T]
             return [solve(pose, q) for pose, q in zip(T, rows, strict=True)]
-        if rows is None:
-            refs = [(self._neutral, None)] * n
-        else:
-            refs = [(q, q if self._chain_only else q[self._idx_q]) for q in rows]
+        refs = [self._bases(None)] * n if rows is None else [self._bases(q) for q in rows]
         raws = self._backend.calculate_IK_batched(list(T), workers) if n else []
-        verify_all, fast, neutral_ref = self.verify_all, self._fast_finish, self._chain_neutral_ref
-        results = []
-        for pose, raw, (base, chain_ref) in zip(T, raws, refs, strict=True):
-            result = None
-            if fast is not None:
-                ref = neutral_ref if chain_ref is None else chain_ref
-                result = fast(raw.Q, raw.is_LS, pose, base, ref)
-            if result is None:
-                result = self._finish(pose, raw, base, chain_ref, verify_all)
-            results.append(result)
-        return results
+        return [
+            self._answer(pose, raw, base, chain_ref)
+            for pose, raw, (base, chain_ref) in zip(T, raws, refs, strict=True)
+        ]
 
     # -- the work of one target -----------------------------------------------------------------
+    def _bases(self, q: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+        """The configuration solutions start from and its chain angles (``None``: neutral)."""
+        if q is None:
+            return self._neutral, None
+        return q, (q if self._chain_only else q[self._idx_q])
+
+    def _answer(
+        self, T: np.ndarray, raw, base: np.ndarray, chain_ref: np.ndarray | None
+    ) -> IKResult:
+        """The result for one backend answer: the compiled finish when it takes the case,
+        else :meth:`_finish`."""
+        if self._fast_finish is not None:
+            ref = self._chain_neutral_ref if chain_ref is None else chain_ref
+            result = self._fast_finish(raw.Q, raw.is_LS, T, base, ref)
+            if result is not None:
+                return result
+        return self._finish(T, raw, base, chain_ref, self.verify_all)
+
     def _details_template(self) -> dict:
         return {
             "decomposition": self.family,
