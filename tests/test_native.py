@@ -149,8 +149,8 @@ def test_wrong_branches_are_refused(Q, base, ref, problem):
     st.sampled_from([1e-12, 1e-7, 1e-3, 0.5, 2.0, math.pi - 1e-6, math.pi]),
 )
 def test_pose_error_is_the_distance_and_the_rotation_angle(seed, angle):
-    rng = np.random.default_rng(seed)
-    A = pin.SE3.Random()
+    rng = np.random.default_rng(seed)  # all randomness from the drawn seed (replayable)
+    A = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3))
     axis = rng.normal(size=3)
     axis /= np.linalg.norm(axis)
     offset = rng.normal(size=3)
@@ -161,7 +161,7 @@ def test_pose_error_is_the_distance_and_the_rotation_angle(seed, angle):
 
 
 def test_pose_error_reads_any_layout_and_propagates_nan():
-    A = pin.SE3.Random().homogeneous
+    A = pin.SE3(pin.exp3(np.array([0.3, -1.2, 0.7])), np.array([0.1, 0.2, -0.3])).homogeneous
     assert pose_error(np.asfortranarray(A), A[::1]) == (0.0, 0.0)
     B = A.copy()
     B[1, 1] = np.nan
