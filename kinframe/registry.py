@@ -15,6 +15,8 @@ __all__ = [
     "RobotSpec",
     "bundled_names",
     "example_robot_data_names",
+    "example_robot_data_unloadable",
+    "example_robot_data_urdf",
     "urdf_dir",
 ]
 
@@ -143,11 +145,61 @@ def bundled_names() -> list[str]:
     return list(BUNDLED)
 
 
+#: example-robot-data robots whose loader edits the URDF's model: the joints it keeps (by name
+#: prefix); kinframe holds the others (talos_legs is talos_reduced.urdf cut to its legs).
+EXAMPLE_ROBOT_DATA_KEEP: dict[str, tuple[str, ...]] = {"talos_legs": ("leg_",)}
+
+
 @lru_cache(maxsize=1)
-def example_robot_data_names() -> tuple[str, ...]:
-    """Names of the robots example-robot-data can load (empty if it is not importable)."""
+def _example_robot_data_loaders() -> dict[str, type]:
     try:
         import example_robot_data
     except ImportError:
-        return ()
-    return tuple(sorted(example_robot_data.ROBOTS))
+        return {}
+    return dict(example_robot_data.ROBOTS)
+
+
+@lru_cache(maxsize=1)
+def example_robot_data_unloadable() -> dict[str, str]:
+    """example-robot-data robots kinframe cannot load, each with the reason."""
+    return {
+        name: f"example-robot-data describes {name} in SDF ({loader.sdf_filename}), with closed "
+        "kinematic loops; kinframe loads URDF models only"
+        for name, loader in _example_robot_data_loaders().items()
+        if not getattr(loader, "urdf_filename", "")
+    }
+
+
+@lru_cache(maxsize=1)
+def example_robot_data_names() -> tuple[str, ...]:
+    """Names of the example-robot-data robots kinframe loads (empty if it is not installed).
+
+    Robots it cannot load are left out; :func:`example_robot_data_unloadable` says why.
+    """
+    skip = example_robot_data_unloadable()
+    return tuple(sorted(n for n in _example_robot_data_loaders() if n not in skip))
+
+
+def example_robot_data_urdf(name: str) -> Path:
+    """The URDF file of the example-robot-data robot ``name`` (without building its model).
+
+    Raises:
+        RobotNotFoundError: ``name`` is not an example-robot-data robot kinframe loads.
+    """
+    from kinframe.exceptions import KinframeError, RobotNotFoundError
+
+    if name in example_robot_data_unloadable():
+        raise KinframeError(f"cannot load {name!r}: {example_robot_data_unloadable()[name]}")
+    loader = _example_robot_data_loaders().get(name)
+    if loader is None:
+        raise RobotNotFoundError(name, [*bundled_names(), *example_robot_data_names()])
+    from example_robot_data.utils import getModelPath
+
+    relative = Path(loader.path) / loader.urdf_subpath / loader.urdf_filename
+    try:
+        return Path(getModelPath(str(relative))) / relative
+    except OSError:
+        raise KinframeError(
+            f"example-robot-data lists {name!r} but its URDF {relative} is not installed; "
+            "reinstall example-robot-data"
+        ) from None

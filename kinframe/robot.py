@@ -6,8 +6,16 @@ example-robot-data name (:func:`load_robot`).
 
 Conventions:
     * ``q`` is Pinocchio's configuration vector (``nq`` entries, radians for revolute joints,
-      metres for prismatic ones). For models whose continuous joints make ``nq != nv``, a vector
-      of ``nv`` plain joint values is accepted too and converted.
+      metres for prismatic ones, (cos θ, sin θ) for continuous joints, position + unit quaternion
+      for a floating base). **Joint values** are what a person gives instead: one value per
+      degree of freedom of each independent joint, named by :attr:`Robot.value_names`, in the
+      joint's own units (see :mod:`kinframe.joints`). :meth:`Robot.q_from_values` and
+      :meth:`Robot.values_from_q` convert; where the two sizes differ, every method that takes
+      ``q`` also accepts joint values.
+    * Mimic joints follow their leader (Pinocchio builds them as mimic joints); they have no
+      value and no Jacobian column of their own.
+    * The base is fixed unless the robot is loaded with ``floating_base=True`` (by name and by
+      path alike).
     * Poses are 4×4 homogeneous transforms of a frame in the world frame (``T_world_frame``).
     * 6×nv Jacobians have linear rows first, then angular. ``reference`` is ``"world_aligned"``
       (default: velocity of the frame origin, axes of the world), ``"local"`` (frame axes) or
@@ -18,6 +26,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import sys
 import tempfile
 import xml.etree.ElementTree as ET
@@ -31,17 +40,20 @@ from kinframe._native import finite_vector as _finite_vector
 from kinframe.exceptions import (
     ConfigurationError,
     FrameNotFoundError,
-    JointNotFoundError,
     KinframeError,
     RobotNotFoundError,
     URDFError,
 )
+from kinframe.joints import Joint, JointSpace
 from kinframe.registry import (
     BUNDLED,
     EXAMPLE_ROBOT_DATA_FRAMES,
+    EXAMPLE_ROBOT_DATA_KEEP,
     RobotSpec,
     bundled_names,
     example_robot_data_names,
+    example_robot_data_unloadable,
+    example_robot_data_urdf,
     urdf_dir,
 )
 
@@ -99,9 +111,12 @@ class Robot:
         self.urdf_path = Path(urdf_path) if urdf_path is not None else None
         self.package_dirs = [str(p) for p in package_dirs]
         self._visual_model = visual_model
+        #: Joint kinds, value names and the conversions to and from ``q`` (the one home of
+        #: these facts).
+        self.joint_space = JointSpace(model, self.name)
         self._frame_ids = {f.name: i for i, f in enumerate(model.frames)}
         if spec is None:
-            spec = RobotSpec(self.name, _last_frame(model))
+            spec = RobotSpec(self.name, _end_effector(model))
         if spec.default_frame not in self._frame_ids:
             raise FrameNotFoundError(spec.default_frame, self.frame_names, where=self.name)
         self.spec = spec
@@ -111,6 +126,8 @@ class Robot:
         #: Solvers that precompute per robot (closed-form IK, …) keep themselves here, keyed by
         #: (kind, frame), so they live and die with the robot.
         self.solver_cache: dict[tuple[str, str], object] = {}
+        #: Joints of the URDF that :meth:`locked` holds fixed in this model.
+        self.held_joints: tuple[str, ...] = ()
         self._flat_jacobian = model.nv <= 1
 
     # -- construction ---------------------------------------------------------------------------
@@ -123,36 +140,63 @@ class Robot:
         planar: bool = False,
         package_dirs: Sequence[str | Path] = (),
         name: str | None = None,
+        floating_base: bool = False,
+        source: str = "",
     ) -> Robot:
-        """Load a URDF file. Raises :class:`URDFError` naming the file and the problem."""
+        """Load a URDF file. Raises :class:`URDFError` naming the file and the problem.
+
+        Args:
+            path: the URDF file.
+            default_frame: the end-effector frame (default: chosen from the model's structure,
+                see :func:`kinframe.structure.end_effector_frame`).
+            planar: the robot moves in the world x–y plane.
+            package_dirs: folders searched for ``package://`` meshes (besides the usual ones).
+            name: a name for messages (default: the URDF's robot name).
+            floating_base: put a free-flyer joint under the root link (legged and mobile
+                robots); the base is fixed otherwise.
+            source: a description of where the URDF came from, for ``kinframe info``.
+        """
         path = Path(path)
-        model = _build_model(path)
+        model = _build_model(path, floating_base=floating_base)
         spec = RobotSpec(
-            name or model.name or path.stem, default_frame or _last_frame(model), planar
+            name or model.name or path.stem,
+            default_frame or _end_effector(model),
+            planar,
+            source,
         )
         return cls(model, spec=spec, urdf_path=path, package_dirs=package_dirs)
 
     @classmethod
-    def from_example_robot_data(cls, name: str) -> Robot:
-        """Load a robot of example-robot-data (``"ur5"``, ``"panda"``, …) with its meshes."""
-        try:
-            import example_robot_data
-        except ImportError as exc:  # pragma: no cover - a dependency of kinframe
-            raise KinframeError(
-                "example_robot_data is not importable; pip install example-robot-data-loaders"
-            ) from exc
-        if name not in example_robot_data.ROBOTS:
-            raise RobotNotFoundError(name, available_robot_names())
-        wrapper = example_robot_data.load(name)
-        model = wrapper.model
-        frame = EXAMPLE_ROBOT_DATA_FRAMES.get(name, _last_frame(model))
-        urdf = getattr(wrapper, "urdf", None)
-        robot = cls(
-            model,
-            spec=RobotSpec(name, frame, False, f"example-robot-data: {name}"),
-            urdf_path=urdf,
-            visual_model=wrapper.visual_model,
+    def from_example_robot_data(
+        cls, name: str, *, floating_base: bool = False, package_dirs: Sequence[str | Path] = ()
+    ) -> Robot:
+        """Load a robot of example-robot-data (``"ur5"``, ``"panda"``, …) from its URDF.
+
+        The model is built from the same URDF file as :meth:`from_urdf` would (fixed base
+        unless ``floating_base``; mimic joints followed); visual geometry is loaded only when
+        something asks for it.
+        """
+        path = example_robot_data_urdf(name)
+        # Its meshes are package://example-robot-data/robots/…: the package folder's parent.
+        top = next((p for p in path.parents if p.name == "example-robot-data"), None)
+        dirs = [*package_dirs, *([str(top.parent)] if top is not None else [])]
+        robot = cls.from_urdf(
+            path,
+            default_frame=EXAMPLE_ROBOT_DATA_FRAMES.get(name),
+            name=name,
+            package_dirs=dirs,
+            floating_base=floating_base,
+            source=f"example-robot-data: {name}",
         )
+        keep = EXAMPLE_ROBOT_DATA_KEEP.get(name)
+        if keep:
+            robot = robot.locked(
+                [
+                    j.name
+                    for j in robot.joints
+                    if j.kind != "floating" and not j.name.startswith(keep)
+                ]
+            )
         return robot
 
     def copy(self) -> Robot:
@@ -166,21 +210,33 @@ class Robot:
         )
 
     def locked(self, joints: Sequence[str], q_reference: np.ndarray | None = None) -> Robot:
-        """A reduced robot with ``joints`` held at their value in ``q_reference`` (neutral)."""
-        ids = [self.joint_id(j) for j in joints]
+        """A reduced robot with ``joints`` held at their value in ``q_reference`` (neutral).
+
+        Mimic joints of a held joint are held with it. The default frame stays the same.
+        """
+        names = list(dict.fromkeys(joints))
+        for name in names:
+            self.joint_space.joint(name)  # JointNotFoundError with close matches
+        held = set(names)
+        names += [
+            j.name for j in self.joint_space.joints if j.leader in held and j.name not in held
+        ]
+        ids = [self.model.getJointId(j) for j in names]
         q_ref = self.neutral() if q_reference is None else self.check_q(q_reference)
         visual = self._visual_model
         if visual is not None:
             model, (visual,) = pin.buildReducedModel(self.model, [visual], ids, q_ref)
         else:
             model = pin.buildReducedModel(self.model, ids, q_ref)
-        return Robot(
+        robot = Robot(
             model,
             spec=self.spec,
             urdf_path=self.urdf_path,
             package_dirs=self.package_dirs,
             visual_model=visual,
         )
+        robot.held_joints = (*self.held_joints, *names)
+        return robot
 
     # -- description ----------------------------------------------------------------------------
     @property
@@ -205,8 +261,51 @@ class Robot:
 
     @property
     def joint_names(self) -> list[str]:
-        """Names of the moving joints, in configuration order."""
-        return list(self.model.names)[1:]
+        """Names of the independent moving joints, in configuration order (mimic joints,
+        which follow their leader, are left out; see :attr:`joints` for every joint)."""
+        return [j.name for j in self.joint_space.independent]
+
+    @property
+    def joints(self) -> tuple[Joint, ...]:
+        """Every joint of the model (mimic joints included) with its kind and indices."""
+        return self.joint_space.joints
+
+    @property
+    def value_names(self) -> list[str]:
+        """One name per joint value: the joint's name, or ``BASE.x`` … ``BASE.yaw`` for the
+        values of a floating base (see :mod:`kinframe.joints`)."""
+        return list(self.joint_space.value_names)
+
+    @property
+    def velocity_names(self) -> list[str]:
+        """One name per Jacobian column (``nv``): the joint values' names, except for a floating
+        base, whose columns are its twist in the base frame (``BASE.vx`` … ``BASE.wz``)."""
+        return list(self.joint_space.velocity_names)
+
+    @property
+    def n_values(self) -> int:
+        """Number of joint values (``nv``: one per degree of freedom)."""
+        return self.joint_space.n_values
+
+    @property
+    def base_joint(self) -> str | None:
+        """The floating-base joint's name, or ``None`` when the base is fixed."""
+        return next((j.name for j in self.joints if j.kind == "floating"), None)
+
+    def q_from_values(self, values: Sequence[float] | np.ndarray) -> np.ndarray:
+        """Pinocchio's ``q`` for joint values (one per :attr:`value_names`, in [rad] or [m])."""
+        return self.joint_space.to_q(values)
+
+    def values_from_q(self, q: Sequence[float] | np.ndarray) -> np.ndarray:
+        """The joint values (one per :attr:`value_names`) of a configuration ``q``."""
+        return self.joint_space.to_values(self.check_q(q))
+
+    def values_from_mapping(
+        self, values: dict[str, float], base: Sequence[float] | np.ndarray | None = None
+    ) -> np.ndarray:
+        """Joint values with the entries named in ``values`` set, the rest from ``base``
+        (joint values; default: the neutral configuration)."""
+        return self.joint_space.from_mapping(values, base)
 
     @property
     def frame_names(self) -> list[str]:
@@ -234,19 +333,9 @@ class Robot:
         return _q_names(self.model)
 
     def joint_types(self) -> list[str]:
-        """Per joint: ``"revolute"``, ``"prismatic"``, ``"continuous"`` or Pinocchio's kind."""
-        kinds = []
-        for joint in list(self.model.joints)[1:]:
-            short = joint.shortname()
-            if short.startswith("JointModelRU"):
-                kinds.append("continuous")
-            elif short.startswith("JointModelR"):
-                kinds.append("revolute")
-            elif short.startswith("JointModelP"):
-                kinds.append("prismatic")
-            else:
-                kinds.append(short.removeprefix("JointModel").lower())
-        return kinds
+        """Per joint of the model (mimic joints included, in model order): its kind, one of
+        :data:`kinframe.joints.JOINT_KINDS` (``"revolute"``, ``"continuous"``, …)."""
+        return [j.kind for j in self.joint_space.joints]
 
     def frame_id(self, frame: str | None = None) -> int:
         """Pinocchio index of ``frame`` (the default frame if ``None``)."""
@@ -258,10 +347,8 @@ class Robot:
             raise FrameNotFoundError(str(frame), self.frame_names, where=self.name) from None
 
     def joint_id(self, joint: str) -> int:
-        """Pinocchio index of a joint by name."""
-        if joint not in self.joint_names:
-            raise JointNotFoundError(joint, self.joint_names, where=self.name)
-        return self.model.getJointId(joint)
+        """Pinocchio index of a joint by name (mimic joints included)."""
+        return self.joint_space.joint(joint).index
 
     # -- configurations -------------------------------------------------------------------------
     def neutral(self) -> np.ndarray:
@@ -293,37 +380,28 @@ class Robot:
     def check_q(self, q: Sequence[float] | np.ndarray) -> np.ndarray:
         """Validate a configuration and return it as a float array of size ``nq``.
 
-        Accepts ``nq`` values, or ``nv`` plain joint values when continuous joints make the two
-        sizes differ. Raises :class:`ConfigurationError` on a wrong size, NaN or infinity.
+        Accepts Pinocchio's ``q`` (``nq`` entries), or joint values (one per
+        :attr:`value_names`) where the two sizes differ (continuous joints, a floating base).
+        Raises :class:`ConfigurationError` on a wrong size, NaN or infinity, and on a
+        continuous pair or quaternion that is not of unit length (never used silently).
         """
-        try:
-            arr = np.array(q, dtype=float).reshape(-1)
-        except (TypeError, ValueError) as exc:
-            raise ConfigurationError(
-                f"{self.name}: a configuration must be {self.nq} numbers, got {q!r}",
-                expected=self.nq,
-                got=q,
-            ) from exc
-        if arr.shape[0] != self.nq:
-            if self.nq != self.nv and arr.shape[0] == self.nv:
-                arr = pin.integrate(self.model, self.neutral(), arr)
-            else:
-                joints = ", ".join(self.joint_names) or "no joints"
+        space = self.joint_space
+        if not space.identity:
+            try:
+                size = len(q)  # type: ignore[arg-type]
+            except TypeError:
+                size = -1
+            if size == space.n_values:
+                return space.to_q(q)
+            if size != self.nq:
+                joints = ", ".join(space.value_names) or "no joints"
                 raise ConfigurationError(
-                    f"{self.name} expects {self.nq} joint values ({joints}), got {arr.shape[0]}",
-                    expected=self.nq,
-                    got=arr.shape[0],
+                    f"{self.name} takes {space.n_values} joint values ({joints}) or "
+                    f"{self.nq} configuration entries, got {size if size >= 0 else repr(q)}",
+                    expected=space.n_values,
+                    got=size,
                 )
-        bad = ~np.isfinite(arr)
-        if bad.any():
-            names = _q_names(self.model)
-            which = ", ".join(f"{names[i]}={arr[i]}" for i in np.flatnonzero(bad))
-            raise ConfigurationError(
-                f"{self.name}: joint values must be finite numbers; got {which}",
-                expected=self.nq,
-                got=arr.tolist(),
-            )
-        return arr
+        return space.check_q(q)
 
     def _q(self, q: np.ndarray) -> np.ndarray:
         """``q`` itself when it is an array of finite numbers, else :meth:`check_q` of it.
@@ -475,28 +553,30 @@ def _q_names(model: pin.Model) -> list[str]:
     return names
 
 
-def _last_frame(model: pin.Model) -> str:
-    """The last frame of the model: a reasonable end-effector guess for a serial chain."""
-    return model.frames[len(model.frames) - 1].name
+def _end_effector(model: pin.Model) -> str:
+    """The end-effector frame chosen from the model's structure."""
+    from kinframe.structure import end_effector_frame
+
+    return end_effector_frame(model)
 
 
-def _build_model(path: Path) -> pin.Model:
-    """Parse and build a URDF with errors that name the file and the problem."""
+def _build_model(path: Path, *, floating_base: bool = False) -> pin.Model:
+    """Parse and build a URDF with errors that name the file and the problem.
+
+    Mimic joints are built as Pinocchio mimic joints (they follow their leader); with
+    ``floating_base`` a free-flyer joint carries the root link.
+    """
     if path.is_dir():
         raise URDFError(str(path), "it is a directory, not a URDF file")
     if not path.is_file():
         raise URDFError(str(path), "no such file")
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise URDFError(str(path), f"not well-formed XML ({exc})") from None
-    if root.tag != "robot":
-        raise URDFError(str(path), f"the root element is <{root.tag}>, expected <robot>")
-    if not root.findall("link"):
-        raise URDFError(str(path), "it defines no <link>")
+    _check_urdf_xml(path)
     with _captured_stderr() as messages:
         try:
-            model = pin.buildModelFromUrdf(str(path))
+            if floating_base:
+                model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer(), mimic=True)
+            else:
+                model = pin.buildModelFromUrdf(str(path), mimic=True)
             error = None
         except (ValueError, RuntimeError) as exc:
             model, error = None, str(exc).strip() or type(exc).__name__
@@ -519,6 +599,59 @@ def _build_model(path: Path) -> pin.Model:
             str(path), f"joint limits with lower > upper: {', '.join(inverted)}; swap them"
         )
     return model
+
+
+_PREFIX = re.compile(r"[\s<]/?([A-Za-z_][\w.-]*):[A-Za-z_]")
+
+
+def _check_urdf_xml(path: Path) -> None:
+    """What urdfdom accepts silently but makes a wrong model: a missing ``<robot>`` root or
+    links, and a moving joint whose axis is the zero vector (its rotation would be scaled).
+
+    Attributes in undeclared XML namespaces (Drake's ``drake:…``, Gazebo's) are legal for
+    urdfdom, so they are declared here before parsing instead of being refused.
+    """
+    try:
+        text = path.read_text(encoding="utf-8", errors="replace")
+    except OSError as exc:
+        raise URDFError(str(path), f"cannot read it ({exc.strerror})") from None
+    try:
+        root = ET.fromstring(_declare_prefixes(text))
+    except ET.ParseError as exc:
+        raise URDFError(str(path), f"not well-formed XML ({exc})") from None
+    if root.tag != "robot":
+        raise URDFError(str(path), f"the root element is <{root.tag}>, expected <robot>")
+    if not root.findall("link"):
+        raise URDFError(str(path), "it defines no <link>")
+    for joint in root.iter("joint"):
+        if joint.get("type") not in ("revolute", "continuous", "prismatic"):
+            continue
+        axis = joint.find("axis")
+        if axis is None:
+            continue  # URDF's default axis is (1, 0, 0)
+        try:
+            xyz = [float(v) for v in (axis.get("xyz") or "1 0 0").split()]
+        except ValueError:
+            raise URDFError(
+                str(path),
+                f"joint {joint.get('name')!r}: axis xyz={axis.get('xyz')!r} is not 3 numbers",
+            ) from None
+        if len(xyz) != 3 or sum(v * v for v in xyz) < 1e-12:
+            raise URDFError(
+                str(path),
+                f"{joint.get('type')} joint {joint.get('name')!r} has axis xyz="
+                f'{axis.get("xyz")!r}, not a direction; give a unit axis such as "0 0 1"',
+            )
+
+
+def _declare_prefixes(text: str) -> str:
+    """``text`` with a namespace declaration for every XML prefix it uses undeclared."""
+    used = set(_PREFIX.findall(text)) - {"xml", "xmlns"}
+    missing = [p for p in sorted(used) if f"xmlns:{p}" not in text]
+    if not missing:
+        return text
+    declarations = " ".join(f'xmlns:{p}="urn:kinframe:undeclared:{p}"' for p in missing)
+    return re.sub(r"<robot\b", f"<robot {declarations}", text, count=1)
 
 
 @contextlib.contextmanager
@@ -552,13 +685,26 @@ def available_robot_names() -> list[str]:
     return bundled_names() + list(example_robot_data_names())
 
 
-def load_robot(name: str | Path, *, locked_joints: Sequence[str] = ()) -> Robot:
+def load_robot(
+    name: str | Path,
+    *,
+    locked_joints: Sequence[str] | None = None,
+    floating_base: bool = False,
+    package_dirs: Sequence[str | Path] = (),
+) -> Robot:
     """Load a robot by bundled name, URDF path, or example-robot-data name.
+
+    The same URDF gives the same model whichever way it is named: the base is fixed unless
+    ``floating_base`` is set, and mimic joints follow their leader.
 
     Args:
         name: ``"planar_2r"`` (a bundled chapter robot), ``"path/to/robot.urdf"``, or an
             example-robot-data name such as ``"ur5"`` or ``"panda"``.
-        locked_joints: joints to hold at their neutral value (e.g. Panda's fingers).
+        locked_joints: joints to hold at their neutral value (``None``: the spec's, e.g. none
+            for the chapter robots; ``()``: none).
+        floating_base: a free-flyer joint under the root link (6 joint values
+            ``root_joint.x`` … ``root_joint.yaw``).
+        package_dirs: extra folders searched for ``package://`` meshes.
 
     Raises:
         RobotNotFoundError: the name is none of the above (the message lists the names).
@@ -568,12 +714,15 @@ def load_robot(name: str | Path, *, locked_joints: Sequence[str] = ()) -> Robot:
     if text in BUNDLED:
         spec = BUNDLED[text]
         path = urdf_dir() / f"{text}.urdf"
-        robot = Robot(_build_model(path), spec=spec, urdf_path=path)
+        model = _build_model(path, floating_base=floating_base)
+        robot = Robot(model, spec=spec, urdf_path=path, package_dirs=package_dirs)
     elif text.endswith((".urdf", ".xml")) or Path(text).is_file() or "/" in text:
-        robot = Robot.from_urdf(text)
-    elif text in example_robot_data_names():
-        robot = Robot.from_example_robot_data(text)
+        robot = Robot.from_urdf(text, floating_base=floating_base, package_dirs=package_dirs)
+    elif text in example_robot_data_names() or text in example_robot_data_unloadable():
+        robot = Robot.from_example_robot_data(
+            text, floating_base=floating_base, package_dirs=package_dirs
+        )
     else:
         raise RobotNotFoundError(text, available_robot_names())
-    locks = tuple(locked_joints) or robot.spec.locked_joints
+    locks = robot.spec.locked_joints if locked_joints is None else tuple(locked_joints)
     return robot.locked(locks) if locks else robot
