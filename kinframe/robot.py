@@ -25,6 +25,7 @@ Conventions:
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import re
 import sys
@@ -115,6 +116,10 @@ class Robot:
         #: these facts).
         self.joint_space = JointSpace(model, self.name)
         self._frame_ids = {f.name: i for i, f in enumerate(model.frames)}
+        self._scalar_q = np.array(
+            [j.idx_q for j in self.joint_space.joints if j.kind in ("revolute", "prismatic")],
+            dtype=int,
+        )
         if spec is None:
             spec = RobotSpec(self.name, _end_effector(model))
         if spec.default_frame not in self._frame_ids:
@@ -128,6 +133,8 @@ class Robot:
         self.solver_cache: dict[tuple[str, str], object] = {}
         #: Joints of the URDF that :meth:`locked` holds fixed in this model.
         self.held_joints: tuple[str, ...] = ()
+        #: What the model could not honour of its URDF, one sentence each (for ``info``).
+        self.notes: tuple[str, ...] = ()
         self._flat_jacobian = model.nv <= 1
 
     # -- construction ---------------------------------------------------------------------------
@@ -157,14 +164,17 @@ class Robot:
             source: a description of where the URDF came from, for ``kinframe info``.
         """
         path = Path(path)
-        model = _build_model(path, floating_base=floating_base)
+        notes: list[str] = []
+        model = _build_model(path, floating_base=floating_base, notes=notes)
         spec = RobotSpec(
             name or model.name or path.stem,
             default_frame or _end_effector(model),
             planar,
             source,
         )
-        return cls(model, spec=spec, urdf_path=path, package_dirs=package_dirs)
+        robot = cls(model, spec=spec, urdf_path=path, package_dirs=package_dirs)
+        robot.notes = tuple(notes)
+        return robot
 
     @classmethod
     def from_example_robot_data(
@@ -190,13 +200,9 @@ class Robot:
         )
         keep = EXAMPLE_ROBOT_DATA_KEEP.get(name)
         if keep:
-            robot = robot.locked(
-                [
-                    j.name
-                    for j in robot.joints
-                    if j.kind != "floating" and not j.name.startswith(keep)
-                ]
-            )
+            held = [j.name for j in robot.joints if j.kind != "floating"]
+            robot = robot.locked([n for n in held if not n.startswith(keep)])
+            robot.retarget(_end_effector(robot.model))
         return robot
 
     def copy(self) -> Robot:
@@ -236,7 +242,15 @@ class Robot:
             visual_model=visual,
         )
         robot.held_joints = (*self.held_joints, *names)
+        robot.notes = self.notes
         return robot
+
+    def retarget(self, default_frame: str) -> None:
+        """Make ``default_frame`` the end-effector frame used when none is given."""
+        fid = self.frame_id(default_frame)
+        self.spec = dataclasses.replace(self.spec, default_frame=default_frame)
+        self._default_fid = fid
+        self._fids[None] = fid
 
     # -- description ----------------------------------------------------------------------------
     @property
@@ -305,6 +319,8 @@ class Robot:
     ) -> np.ndarray:
         """Joint values with the entries named in ``values`` set, the rest from ``base``
         (joint values; default: the neutral configuration)."""
+        if base is None:
+            base = self.values_from_q(self.neutral())
         return self.joint_space.from_mapping(values, base)
 
     @property
@@ -352,8 +368,14 @@ class Robot:
 
     # -- configurations -------------------------------------------------------------------------
     def neutral(self) -> np.ndarray:
-        """The neutral configuration (zeros for revolute and prismatic joints)."""
-        return pin.neutral(self.model)
+        """The neutral configuration: zero for revolute and prismatic joints, clipped into
+        their limits (a leg whose knee range excludes 0 starts at its nearest limit); zero
+        angle for continuous joints; the identity pose for a floating base."""
+        q = pin.neutral(self.model)
+        if self._scalar_q.size:
+            i = self._scalar_q
+            q[i] = np.clip(q[i], self.model.lowerPositionLimit[i], self.model.upperPositionLimit[i])
+        return q
 
     def random_configuration(self, rng: np.random.Generator | int | None = None) -> np.ndarray:
         """A uniformly random configuration within the joint limits.
@@ -366,16 +388,29 @@ class Robot:
         hi = np.where(np.isfinite(self.model.upperPositionLimit), self.model.upperPositionLimit, 1)
         if self.nq == self.nv:
             return rng.uniform(lo, hi)
-        # Let Pinocchio place points on the configuration manifold (unit complex numbers,
-        # quaternions) while keeping the draw reproducible.
-        values = rng.uniform(-np.pi, np.pi, self.nv)
-        q = pin.integrate(self.model, self.neutral(), values)
-        bounded = np.isfinite(self.model.lowerPositionLimit) & np.isfinite(
-            self.model.upperPositionLimit
-        )
-        bounded &= self.model.upperPositionLimit - self.model.lowerPositionLimit < 1e10
-        q[bounded] = rng.uniform(lo[bounded], hi[bounded])
-        return pin.normalize(self.model, q)
+        # Joint values, then Pinocchio's q: unit pairs and quaternions stay on the manifold.
+        values = np.empty(self.n_values)
+        k = 0
+        for joint in self.joint_space.independent:
+            n = len(joint.value_names)
+            if joint.kind in ("floating", "spherical"):
+                quat = rng.normal(size=4)  # a uniform rotation
+                rotation = pin.Quaternion(quat / np.linalg.norm(quat)).matrix()
+                rpy = pin.rpy.matrixToRpy(rotation)
+                values[k : k + n] = rpy if n == 3 else np.r_[rng.uniform(-1, 1, 3), rpy]
+            elif joint.kind == "continuous":
+                values[k] = rng.uniform(-np.pi, np.pi)
+            elif joint.kind == "planar":
+                values[k : k + n] = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi)]
+            else:  # one q entry per value; "unbounded" URDF limits are ±1.8e308, not inf
+                low = self.model.lowerPositionLimit[joint.idx_q : joint.idx_q + n]
+                high = self.model.upperPositionLimit[joint.idx_q : joint.idx_q + n]
+                bounded = (np.abs(low) < 1e10) & (np.abs(high) < 1e10)
+                values[k : k + n] = rng.uniform(
+                    np.where(bounded, low, -1), np.where(bounded, high, 1)
+                )
+            k += n
+        return self.joint_space.to_q(values)
 
     def check_q(self, q: Sequence[float] | np.ndarray) -> np.ndarray:
         """Validate a configuration and return it as a float array of size ``nq``.
@@ -524,14 +559,19 @@ class Robot:
     # -- geometry -------------------------------------------------------------------------------
     @property
     def visual_model(self) -> pin.GeometryModel:
-        """Visual geometry (loaded from the URDF on first use)."""
+        """Visual geometry (loaded from the URDF on first use).
+
+        Raises:
+            MeshNotFoundError: a mesh cannot be found (see :mod:`kinframe.packages`).
+        """
         if self._visual_model is None:
             if self.urdf_path is None:
                 self._visual_model = pin.GeometryModel()
             else:
-                dirs = [*self.package_dirs, str(self.urdf_path.parent)]
-                self._visual_model = pin.buildGeomFromUrdf(
-                    self.model, str(self.urdf_path), pin.GeometryType.VISUAL, package_dirs=dirs
+                from kinframe.packages import load_visual_model
+
+                self._visual_model = load_visual_model(
+                    self.model, self.urdf_path, self.package_dirs
                 )
         return self._visual_model
 
@@ -560,26 +600,36 @@ def _end_effector(model: pin.Model) -> str:
     return end_effector_frame(model)
 
 
-def _build_model(path: Path, *, floating_base: bool = False) -> pin.Model:
+def _build_model(
+    path: Path, *, floating_base: bool = False, notes: list[str] | None = None
+) -> pin.Model:
     """Parse and build a URDF with errors that name the file and the problem.
 
     Mimic joints are built as Pinocchio mimic joints (they follow their leader); with
-    ``floating_base`` a free-flyer joint carries the root link.
+    ``floating_base`` a free-flyer joint carries the root link. What the model cannot honour
+    (mimic joints Pinocchio cannot build) is appended to ``notes``.
     """
     if path.is_dir():
         raise URDFError(str(path), "it is a directory, not a URDF file")
     if not path.is_file():
         raise URDFError(str(path), "no such file")
     _check_urdf_xml(path)
+    root = (pin.JointModelFreeFlyer(),) if floating_base else ()
     with _captured_stderr() as messages:
         try:
-            if floating_base:
-                model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer(), mimic=True)
-            else:
-                model = pin.buildModelFromUrdf(str(path), mimic=True)
+            model = pin.buildModelFromUrdf(str(path), *root, mimic=True)
             error = None
         except (ValueError, RuntimeError) as exc:
             model, error = None, str(exc).strip() or type(exc).__name__
+        if model is None and "mimic" in (error or ""):
+            # Pinocchio builds a mimic joint only after its leader in the tree; otherwise the
+            # URDF still loads with the mimic joints as independent joints: say so.
+            model = pin.buildModelFromUrdf(str(path), *root)
+            if notes is not None:
+                notes.append(
+                    f"mimic joints are independent joints here: Pinocchio cannot build them "
+                    f"({error})"
+                )
     if model is None:
         # urdfdom explains the problem on the C stderr; Pinocchio's exception only says that
         # the file "does not contain a valid URDF model": name the real reason instead.
@@ -714,8 +764,12 @@ def load_robot(
     if text in BUNDLED:
         spec = BUNDLED[text]
         path = urdf_dir() / f"{text}.urdf"
-        model = _build_model(path, floating_base=floating_base)
-        robot = Robot(model, spec=spec, urdf_path=path, package_dirs=package_dirs)
+        robot = Robot(
+            _build_model(path, floating_base=floating_base),
+            spec=spec,
+            urdf_path=path,
+            package_dirs=package_dirs,
+        )
     elif text.endswith((".urdf", ".xml")) or Path(text).is_file() or "/" in text:
         robot = Robot.from_urdf(text, floating_base=floating_base, package_dirs=package_dirs)
     elif text in example_robot_data_names() or text in example_robot_data_unloadable():

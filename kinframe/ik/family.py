@@ -6,22 +6,119 @@ joint over its range: at each value the free joint is held and the other joints 
 numerically (:func:`kinframe.ik.numeric.solve_numeric` with ``locked_joints``), warm-started
 from the neighbouring sample's solution, so consecutive solutions follow one branch of the
 manifold; where that branch ends the solver's restarts look for another one.
+
+The free joint must move the frame: a joint whose column of the goal's Jacobian is zero (a
+gripper finger, a joint off the frame's chain) leaves the goal unchanged whatever its value,
+so sweeping it would give a "family" in which nothing but that joint moves.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from kinframe.ik.base import IKResult, Target
-from kinframe.ik.numeric import NumericIKError, numeric_solver
+from kinframe.ik.numeric import NumericIKError, NumericSolver, numeric_solver
 from kinframe.robot import Robot
 
-__all__ = ["solution_family"]
+__all__ = ["SKIP_REASONS", "FamilySweep", "SkippedSample", "solution_family"]
 
 # Singular values below this fraction of the largest are rank-deficient directions.
 _RANK_RCOND = 1e-8
+# A Jacobian column shorter than this fraction of the longest one moves nothing: Pinocchio's
+# columns of joints that cannot move the frame are exact zeros, rounding leaves ~1e-16.
+_ZERO_COLUMN = 1e-9
+
+#: Why a sample of the sweep is not in the family.
+SKIP_REASONS = ("joint limits", "did not converge", "duplicate")
+# How the text summary says each reason.
+_SKIP_PHRASES = {
+    "joint limits": "other joints on their limits",
+    "did not converge": "no convergence",
+    "duplicate": "a duplicate of another member",
+}
+
+
+@dataclass(frozen=True, slots=True)
+class SkippedSample:
+    """A value of the free joint that gave no member of the family.
+
+    Attributes:
+        value: the free joint's value [rad or m].
+        reason: one of :data:`SKIP_REASONS`: ``"joint limits"`` (no solution; the best attempt
+            ended with other joints on their limits, so the self-motion leaves their range
+            there), ``"did not converge"`` (no solution, no joint on a limit: the self-motion
+            does not reach this value, or the solver missed it), ``"duplicate"`` (solved, but
+            the same configuration as another member).
+        detail: the joints on their limits, or the solver's reason.
+    """
+
+    value: float
+    reason: str
+    detail: str
+
+
+@dataclass(frozen=True, slots=True)
+class FamilySweep:
+    """What the sweep of a solution family did (``IKResult.details["sweep"]``).
+
+    Attributes:
+        free_joint: the swept 1-DOF joint.
+        requested: values of the free joint sampled.
+        found: samples that gave a member of the family.
+        skipped: the samples that did not, with why (``requested = found + len(skipped)``).
+        redundancy: degrees of freedom of the self-motion at the first solution (the joints
+            that move the frame, less the goal's independent directions).
+        first_added: whether the first solution is a member besides the samples' (it is unless
+            it duplicates one of them), so the family has ``found + first_added`` members.
+    """
+
+    free_joint: str
+    requested: int
+    found: int
+    skipped: tuple[SkippedSample, ...]
+    redundancy: int
+    first_added: bool
+
+    def skipped_by_reason(self) -> dict[str, int]:
+        """The number of skipped samples per reason (only the reasons that occur)."""
+        counts = {reason: 0 for reason in SKIP_REASONS}
+        for sample in self.skipped:
+            counts[sample.reason] += 1
+        return {reason: n for reason, n in counts.items() if n}
+
+    def as_dict(self) -> dict:
+        """A JSON-ready summary (values in the free joint's units, rad or m)."""
+        return {
+            "free_joint": self.free_joint,
+            "requested": self.requested,
+            "found": self.found,
+            "skipped": len(self.skipped),
+            "skipped_by_reason": self.skipped_by_reason(),
+            "skipped_samples": [
+                {"value": s.value, "reason": s.reason, "detail": s.detail} for s in self.skipped
+            ],
+            "first_solution_added": self.first_added,
+            "redundancy": self.redundancy,
+        }
+
+    def summary(self) -> str:
+        """One line: the sweep, how many samples solved, and what was skipped and why."""
+        text = (
+            f"swept {self.free_joint} over {self.requested} samples: {self.found} solved, "
+            f"{len(self.skipped)} skipped"
+        )
+        if self.skipped:
+            parts = []
+            for reason, n in self.skipped_by_reason().items():
+                values = ", ".join(f"{s.value:.4g}" for s in self.skipped if s.reason == reason)
+                parts.append(f"{n} with {_SKIP_PHRASES[reason]}: {self.free_joint} = {values}")
+            text += f" ({'; '.join(parts)})"
+        if self.first_added:
+            text += "; plus the first solution"
+        return text
 
 
 def solution_family(
@@ -44,19 +141,23 @@ def solution_family(
     evenly spaced values of its range (over [−π, π) for an unbounded joint), outwards from
     that solution, and at each value the remaining joints solve the goal warm-started from
     the previous sample's solution (with up to ``restarts`` random restarts, the free joint
-    held, when the warm start fails). The family holds every sample's solution and the first
-    one; each is checked by forward kinematics, lies within the joint limits and differs
-    from the others. Samples the goal cannot be reached with (the self-motion does not
-    extend there, or the free joint barely moves along it) are listed, not hidden.
+    held, when the warm start fails). Joints off the frame's chain keep their value in the
+    first solution (that of ``q0``, or the middle of their range without one). The family
+    holds every sample's solution and the first one; each is checked by forward kinematics,
+    lies within the joint limits and differs from the others. Samples the goal cannot be
+    reached with (the self-motion does not extend there, or the free joint barely moves
+    along it) are listed with why, not hidden.
 
     Args:
         robot: the model.
         target: world-frame goal (pose or position, as for
             :func:`~kinframe.ik.numeric.solve_numeric`).
         frame: the frame to place (the robot's default frame if ``None``).
-        free_joint: the 1-DOF joint to sweep; ``None`` picks the joint whose column the
-            goal's Jacobian misses least at the first solution (removing it leaves the
-            best-conditioned Jacobian, so the other joints can solve for any of its values).
+        free_joint: the 1-DOF joint to sweep; it must move the frame (a nonzero column of
+            the goal's Jacobian at the first solution). ``None`` picks, among the joints that
+            move the frame and whose removal keeps the goal's rank, the one whose removal
+            leaves the best-conditioned Jacobian (so the other joints can solve for the
+            widest range of its values).
         samples: number of values of the free joint (≥ 2).
         q0: initial guess of the first solution.
         tol_position: tolerance on the position error [m] of every solution.
@@ -69,15 +170,17 @@ def solution_family(
         An :class:`~kinframe.ik.base.IKResult` whose ``solutions`` (at least the first one)
         are ordered by the value of the free joint; ``position_error`` and
         ``orientation_error`` are the largest over the family, ``iterations`` the total of
-        all its solves; ``details`` holds ``free_joint``, ``values`` (its value in each
-        solution: the samples', and the first solution's own), ``failed_values`` (samples
-        without a solution), ``samples`` and ``redundancy`` (degrees of freedom of the
-        self-motion at the first solution). When not even the first solution is found, the
-        result of that solve (with its reason).
+        all its solves; ``details`` holds ``sweep`` (a :class:`FamilySweep`: the free joint,
+        samples requested, found and skipped with why), ``free_joint``, ``values`` (its value
+        in each solution: the samples', and the first solution's own), ``failed_values``
+        (samples without a solution), ``samples`` and ``redundancy`` (degrees of freedom of
+        the self-motion at the first solution). When not even the first solution is found,
+        the result of that solve (with its reason).
 
     Raises:
-        NumericIKError: ``samples`` < 2, an unknown ``free_joint``, or a goal without
-            self-motion (as many constrained directions as joints).
+        NumericIKError: ``samples`` < 2, an unknown ``free_joint`` or one that does not move
+            the frame (the message names the joints that would do), or a goal without
+            self-motion (as many constrained directions as joints that move the frame).
     """
     if not isinstance(samples, int) or samples < 2:
         raise NumericIKError(f"samples must be an integer ≥ 2, got {samples!r}")
@@ -96,21 +199,37 @@ def solution_family(
         return first
     q_first = first.q
     J = solver.task_jacobian(q_first, target)
+    moving = _moving_columns(J)
     rank = _rank(J)
-    redundancy = robot.nv - rank
+    redundancy = int(moving.sum()) - rank
     if redundancy < 1:
         raise NumericIKError(
-            f"{robot.name} has no self-motion for this goal: its {robot.nv} joints are all "
-            f"constrained by the {rank} independent task directions; a family needs a "
-            "redundant robot (or a position-only goal)"
+            f"{robot.name} has no self-motion for this goal: its {int(moving.sum())} joints "
+            f"that move {solver.frame!r} are all constrained by the {rank} independent task "
+            "directions; a family needs a redundant robot (or a position-only goal)"
         )
+    candidates = _candidates(robot, solver, J, moving, rank)
     if free_joint is None:
-        free_joint = _best_free_joint(robot, solver, J)
+        if not candidates:
+            raise NumericIKError(
+                f"no joint of {robot.name} can be swept: removing any one of the joints that "
+                f"move {solver.frame!r} loses a task direction"
+            )
+        free_joint = max(candidates, key=candidates.get)
+    elif not moving[solver.joint_index(free_joint)[1]]:
+        what = "position" if J.shape[0] == 3 else "pose"  # 3 rows: a position-only goal
+        others = ", ".join(candidates) or "none"
+        raise NumericIKError(
+            f"{free_joint} cannot be the free joint: it does not move the {what} of "
+            f"{solver.frame!r} (its Jacobian column is zero), so sweeping it moves no other "
+            f"joint; joints that would: {others}"
+        )
     iq, _ = solver.joint_index(free_joint)
     values = _grid(robot.lower[iq], robot.upper[iq], samples)
+    limited = _limited_joints(robot, solver, moving, free_joint)
 
     found: dict[int, tuple[np.ndarray, float, float]] = {}
-    failed: list[float] = []
+    failed: dict[int, SkippedSample] = {}
     iterations = first.iterations
     k0 = int(np.argmin(np.abs(values - q_first[iq])))
     for order in (range(k0, samples), range(k0 - 1, -1, -1)):
@@ -131,26 +250,43 @@ def solution_family(
                 found[k] = (result.q, result.position_error, result.orientation_error)
                 warm = result.q
             else:
-                failed.append(float(values[k]))
+                failed[k] = _skipped(robot, float(values[k]), result, limited)
 
     # The samples' solutions, then the first one (it lies on the self-motion too, between two
     # samples or where none converged), each kept unless it duplicates one kept before.
-    members = [(float(values[k]), *found[k]) for k in sorted(found)]
-    members.append((float(q_first[iq]), q_first, first.position_error, first.orientation_error))
+    members = [(k, float(values[k]), *found[k]) for k in sorted(found)]
+    first_errors = (first.position_error, first.orientation_error)
+    members.append((None, float(q_first[iq]), q_first, *first_errors))
     kept: list[tuple[float, np.ndarray, float, float]] = []
-    for member in members:
-        q = member[1]
-        if all(float(np.max(np.abs(q - other[1]))) > distinct_tol for other in kept):
-            kept.append(member)
+    first_added = False
+    for k, value, q, position_error, orientation_error in members:
+        twin = next((m for m in kept if float(np.max(np.abs(q - m[1]))) <= distinct_tol), None)
+        if twin is None:
+            kept.append((value, q, position_error, orientation_error))
+            first_added = first_added or k is None
+        elif k is not None:
+            failed[k] = SkippedSample(
+                value, "duplicate", f"the same configuration as at {free_joint} = {twin[0]:.6g}"
+            )
     kept.sort(key=lambda member: member[0])
     solutions = [member[1] for member in kept]
     kept_values = [member[0] for member in kept]
     worst_position = max(member[2] for member in kept)
     worst_orientation = max(member[3] for member in kept)
+    skipped = tuple(failed[k] for k in sorted(failed))
+    sweep = FamilySweep(
+        free_joint=free_joint,
+        requested=samples,
+        found=samples - len(skipped),
+        skipped=skipped,
+        redundancy=redundancy,
+        first_added=first_added,
+    )
     details = {
+        "sweep": sweep,
         "free_joint": free_joint,
         "values": kept_values,
-        "failed_values": sorted(failed),
+        "failed_values": [s.value for s in skipped if s.reason != "duplicate"],
         "samples": samples,
         "redundancy": redundancy,
     }
@@ -171,32 +307,70 @@ def _rank(J: np.ndarray) -> int:
     return int(np.sum(s > _RANK_RCOND * s[0]))
 
 
-def _best_free_joint(robot: Robot, solver, J: np.ndarray) -> str:
-    """The 1-DOF joint whose removal leaves the largest product of singular values.
+def _moving_columns(J: np.ndarray) -> np.ndarray:
+    """Per velocity index, whether that joint moves the goal (a nonzero Jacobian column)."""
+    norms = np.linalg.norm(J, axis=0)
+    longest = float(norms.max()) if norms.size else 0.0
+    return norms > _ZERO_COLUMN * longest if longest > 0.0 else np.zeros(norms.shape, bool)
 
-    The remaining joints must keep the goal's rank for every value of the swept one; among
-    those that do, the best-conditioned choice tolerates the widest sweep.
+
+def _candidates(
+    robot: Robot, solver: NumericSolver, J: np.ndarray, moving: np.ndarray, rank: int
+) -> dict[str, float]:
+    """The joints that can be swept, each with the product of the singular values left by
+    removing its column (the larger, the wider the sweep the other joints can follow).
+
+    A candidate is a 1-DOF joint that moves the goal (a zero column, like a finger's, would
+    always score best, since removing it loses nothing) and whose removal keeps the goal's
+    rank (else the other joints cannot solve for its other values).
     """
-    rank = _rank(J)
-    best_name, best_score = None, -1.0
+    scores: dict[str, float] = {}
     for name in robot.joint_names:
         try:
             _, iv = solver.joint_index(name)
         except NumericIKError:
             continue  # not a 1-DOF joint
+        if not moving[iv]:
+            continue
         rest = np.delete(J, iv, axis=1)
-        s = np.linalg.svd(rest, compute_uv=False)
         if _rank(rest) < rank:
             continue
-        score = float(np.prod(s[:rank]))
-        if score > best_score:
-            best_name, best_score = name, score
-    if best_name is None:
-        raise NumericIKError(
-            f"no joint of {robot.name} can be swept: removing any one of them loses a task "
-            "direction; name one with free_joint"
-        )
-    return best_name
+        scores[name] = float(np.prod(np.linalg.svd(rest, compute_uv=False)[:rank]))
+    return scores
+
+
+def _limited_joints(
+    robot: Robot, solver: NumericSolver, moving: np.ndarray, free_joint: str
+) -> list[tuple[str, int]]:
+    """(name, q index) of the bounded 1-DOF joints that solve each sample: those that move
+    the goal, but the free joint (held joints sit where they are told, limit or not)."""
+    out = []
+    for name in robot.joint_names:
+        if name == free_joint:
+            continue
+        try:
+            iq, iv = solver.joint_index(name)
+        except NumericIKError:
+            continue
+        if moving[iv] and math.isfinite(robot.lower[iq]) and math.isfinite(robot.upper[iq]):
+            out.append((name, iq))
+    return out
+
+
+def _skipped(
+    robot: Robot, value: float, result: IKResult, limited: list[tuple[str, int]]
+) -> SkippedSample:
+    """Why the solve of one sample failed: joints on their limits, or no convergence."""
+    best = result.details.get("best_configuration")
+    if best is not None:
+        q = np.asarray(best, dtype=float)
+        # The solver clips onto the limits exactly, so a joint stopped there equals its bound.
+        at_limit = [
+            name for name, iq in limited if q[iq] <= robot.lower[iq] or q[iq] >= robot.upper[iq]
+        ]
+        if at_limit:
+            return SkippedSample(value, "joint limits", f"{', '.join(at_limit)} at a limit")
+    return SkippedSample(value, "did not converge", result.reason or "no solution")
 
 
 def _grid(low: float, high: float, samples: int) -> np.ndarray:

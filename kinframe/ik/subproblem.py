@@ -244,7 +244,7 @@ class SubproblemSolver:
         self._fid = robot.frame_id(self.frame)
         self._idx_q = g.idx_q
         self._idx_v = g.idx_v
-        self._neutral = pin.neutral(model)
+        self._neutral = robot.neutral()  # off-chain joints at neutral, within their limits
         self._q_shape = (model.nq,)
         # A robot that is only the chain takes the backend's rows as configurations as they are.
         self._chain_only = model.nq == 6 and bool(np.all(g.idx_q == np.arange(6)))

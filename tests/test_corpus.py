@@ -1,0 +1,211 @@
+"""Every robot a user can name, and URDFs from other packages, through the whole model layer.
+
+The corpus: every robot ``kinframe robots`` lists (the chapter's and example-robot-data's), the
+URDFs shipped by two other PyPI packages (rtb-data: industrial arms with ``package://`` meshes
+and a broken ``test.urdf``; upkie-description: a wheeled biped, also with a floating base) and
+the test URDFs of this repository (mimic joints, a spherical wrist). Each loads or is refused in
+one line; FK and Jacobians equal bare Pinocchio on seeded random joint values; IK to
+FK-generated targets passes an independent FK check.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import kinframe
+from kinframe.exceptions import KinframeError
+from kinframe.registry import (
+    BUNDLED,
+    example_robot_data_names,
+    example_robot_data_unloadable,
+    example_robot_data_urdf,
+    urdf_dir,
+)
+
+DATA = Path(__file__).parent / "data"
+
+
+@dataclass(frozen=True)
+class Case:
+    """One robot of the corpus: how a user names it and the URDF behind it."""
+
+    id: str
+    name: str  # what the user passes to load_robot / the CLI
+    urdf: Path | None
+    floating_base: bool = False
+
+    def load(self) -> kinframe.Robot:
+        return kinframe.load_robot(self.name, floating_base=self.floating_base)
+
+
+def _package_urdfs(module: str) -> list[Path]:
+    # Test dependencies (the test extra): a missing one must fail, not skip.
+    return sorted(Path(importlib.import_module(module).__file__).parent.rglob("*.urdf"))
+
+
+def _corpus() -> list[Case]:
+    cases = [Case(n, n, urdf_dir() / f"{n}.urdf") for n in BUNDLED]
+    cases += [Case(n, n, example_robot_data_urdf(n)) for n in example_robot_data_names()]
+    cases += [Case("solo12-floating", "solo12", example_robot_data_urdf("solo12"), True)]
+    for module in ("rtbdata", "upkie_description"):
+        for path in _package_urdfs(module):
+            cases.append(Case(f"{module}:{path.stem}", str(path), path))
+    upkie = next(c for c in cases if c.id == "upkie_description:upkie")
+    cases.append(Case("upkie-floating", upkie.name, upkie.urdf, True))
+    cases += [Case(f"data:{p.stem}", str(p), p) for p in sorted(DATA.glob("*.urdf"))]
+    return cases
+
+
+CORPUS = _corpus()
+IDS = [c.id for c in CORPUS]
+
+
+@functools.cache
+def _loaded(case: Case) -> kinframe.Robot | KinframeError:
+    try:
+        return case.load()
+    except KinframeError as exc:
+        return exc
+
+
+def _robot(case: Case) -> kinframe.Robot:
+    robot = _loaded(case)
+    if isinstance(robot, KinframeError):
+        pytest.skip(f"refused (checked in test_loads_or_is_refused_in_one_line): {robot}")
+    return robot
+
+
+def _bare_model(case: Case, robot: kinframe.Robot) -> pin.Model:
+    """The same URDF built by bare Pinocchio, with kinframe's held joints held too.
+
+    Mimic joints as Pinocchio builds them; where it cannot (a mimic joint before its leader in
+    the tree), as independent joints, as kinframe does and says in ``robot.notes``.
+    """
+    root = (pin.JointModelFreeFlyer(),) if case.floating_base else ()
+    try:
+        model = pin.buildModelFromUrdf(str(case.urdf), *root, mimic=True)
+    except ValueError as exc:
+        assert "mimic" in str(exc) and any("mimic" in n for n in robot.notes)
+        model = pin.buildModelFromUrdf(str(case.urdf), *root)
+    if robot.held_joints:
+        ids = [model.getJointId(n) for n in robot.held_joints]
+        model = pin.buildReducedModel(model, ids, pin.neutral(model))
+    return model
+
+
+def _bare_q(model: pin.Model, robot: kinframe.Robot, values: np.ndarray) -> np.ndarray:
+    """Pinocchio's q for joint values, built independently of kinframe.joints."""
+    q = pin.neutral(model)
+    k = 0
+    for jid in range(1, model.njoints):
+        joint = model.joints[jid]
+        short = joint.shortname()
+        if joint.nq == 0:  # mimic
+            continue
+        if short == "JointModelFreeFlyer":
+            pose = pin.SE3(pin.utils.rpyToMatrix(*values[k + 3 : k + 6]), values[k : k + 3])
+            q[joint.idx_q : joint.idx_q + 7] = pin.SE3ToXYZQUAT(pose)
+            k += 6
+        else:  # revolute, prismatic, continuous: integrate from neutral (zero angle)
+            dv = np.zeros(model.nv)
+            dv[joint.idx_v] = values[k]
+            q = pin.integrate(model, q, dv)
+            k += 1
+    assert k == len(values) == robot.n_values
+    return q
+
+
+def _random_values(robot: kinframe.Robot, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return robot.values_from_q(robot.random_configuration(rng))
+
+
+def test_the_corpus_covers_the_edges():
+    kinds = set()
+    for case in CORPUS:
+        robot = _loaded(case)
+        if not isinstance(robot, KinframeError):
+            kinds |= {j.kind for j in robot.joints}
+    assert {"revolute", "continuous", "prismatic", "mimic", "floating"} <= kinds
+    assert any(c.urdf and "package://" in c.urdf.read_text(errors="replace") for c in CORPUS)
+    assert len({c.id.split(":")[0] for c in CORPUS if ":" in c.id} - {"data"}) >= 2
+
+
+@pytest.mark.parametrize("case", CORPUS, ids=IDS)
+def test_loads_or_is_refused_in_one_line(case):
+    robot = _loaded(case)
+    if isinstance(robot, KinframeError):
+        message = str(robot)
+        assert "\n" not in message and str(case.urdf.name) in message
+        return
+    assert robot.default_frame in robot.frame_names
+    assert len(robot.value_names) == robot.n_values == robot.nv
+    assert (robot.base_joint is not None) == case.floating_base
+
+
+def test_unloadable_example_robot_data_robots_say_why():
+    for name, reason in example_robot_data_unloadable().items():
+        assert name not in example_robot_data_names()
+        with pytest.raises(KinframeError, match="SDF"):
+            kinframe.load_robot(name)
+        assert "SDF" in reason
+
+
+@pytest.mark.parametrize("case", CORPUS, ids=IDS)
+def test_fk_and_jacobians_equal_bare_pinocchio(case):
+    robot = _robot(case)
+    model = _bare_model(case, robot)
+    data = model.createData()
+    assert (model.nq, model.nv) == (robot.nq, robot.nv)
+    frames = sorted({robot.default_frame, robot.frame_names[-1], robot.frame_names[1]})
+    for seed in range(3):
+        values = _random_values(robot, seed)
+        q = _bare_q(model, robot, values)
+        np.testing.assert_allclose(robot.q_from_values(values), q, atol=1e-12)
+        np.testing.assert_allclose(robot.values_from_q(q), values, atol=1e-9)
+        pin.framesForwardKinematics(model, data, q)
+        for frame in frames:
+            fid = robot.frame_id(frame)  # a link's frame where a joint has the same name
+            assert model.frames[fid].name == frame
+            np.testing.assert_allclose(robot.fk(q, frame), data.oMf[fid].homogeneous, atol=1e-12)
+            J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)
+            np.testing.assert_allclose(robot.jacobian(q, frame), J.reshape(6, -1), atol=1e-12)
+
+
+def _chain_dof(robot: kinframe.Robot, frame: str) -> int:
+    J = robot.jacobian(robot.random_configuration(7), frame)
+    return int(np.linalg.matrix_rank(J, tol=1e-9))
+
+
+@pytest.mark.parametrize("case", CORPUS, ids=IDS)
+def test_ik_to_fk_generated_targets_passes_an_independent_fk_check(case):
+    robot = _robot(case)
+    frame = robot.default_frame
+    rank = _chain_dof(robot, frame)
+    if rank == 0:
+        pytest.skip(f"{case.id}: nothing moves {frame}")
+    model = _bare_model(case, robot)
+    data = model.createData()
+    fid = robot.frame_id(frame)
+    full_pose = rank >= 6
+    for seed in range(2):
+        q_goal = robot.random_configuration(100 + seed)
+        T = robot.fk(q_goal, frame).copy()
+        target = T if full_pose else T[:3, 3]
+        result = kinframe.solve_ik(robot, target, frame)
+        assert result.solutions, f"{case.id}: {result.reason}"
+        for q in result.solutions[:4]:
+            assert robot.within_limits(q, tol=1e-7), robot.limit_violations(q)
+            pin.framesForwardKinematics(model, data, robot.check_q(q))
+            reached = data.oMf[fid]
+            assert np.linalg.norm(reached.translation - T[:3, 3]) < 1e-5
+            if full_pose:
+                error = pin.log3(reached.rotation.T @ T[:3, :3])
+                assert np.linalg.norm(error) < 1e-4
