@@ -293,7 +293,8 @@ class JointSpace:
         would otherwise scale the rotation by its length.
         """
         names = [f"{j.name}[{k}]" if j.nq > 1 else j.name for j in self.joints for k in range(j.nq)]
-        q = self._vector(q, self.model.nq, "configuration entries", names)
+        what = "joint values" if self.identity else "configuration entries"
+        q = self._vector(q, self.model.nq, what, names)
         for j in self._manifold:
             sl = slice(
                 j.idx_q + (3 if j.kind == "floating" else 2 if j.kind == "planar" else 0),
@@ -325,7 +326,7 @@ class JointSpace:
         if arr.shape[0] != size:
             listed = ", ".join(names) or "none: the robot has no joints"
             raise ConfigurationError(
-                f"{self.name} takes {size} {what} ({listed}), got {arr.shape[0]}",
+                f"{self.name} expects {size} {what} ({listed}), got {arr.shape[0]}",
                 expected=size,
                 got=arr.shape[0],
             )

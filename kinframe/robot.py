@@ -115,7 +115,10 @@ class Robot:
         #: Joint kinds, value names and the conversions to and from ``q`` (the one home of
         #: these facts).
         self.joint_space = JointSpace(model, self.name)
-        self._frame_ids = {f.name: i for i, f in enumerate(model.frames)}
+        self._frame_ids = _frame_ids(model)
+        # q is the joint values (no unit pairs or quaternions to check): the hot path of fk
+        # and jacobian needs only the finite check.
+        self._plain_q = self.joint_space.identity
         self._scalar_q = np.array(
             [j.idx_q for j in self.joint_space.joints if j.kind in ("revolute", "prismatic")],
             dtype=int,
@@ -431,7 +434,7 @@ class Robot:
             if size != self.nq:
                 joints = ", ".join(space.value_names) or "no joints"
                 raise ConfigurationError(
-                    f"{self.name} takes {space.n_values} joint values ({joints}) or "
+                    f"{self.name} expects {space.n_values} joint values ({joints}) or "
                     f"{self.nq} configuration entries, got {size if size >= 0 else repr(q)}",
                     expected=space.n_values,
                     got=size,
@@ -441,11 +444,12 @@ class Robot:
     def _q(self, q: np.ndarray) -> np.ndarray:
         """``q`` itself when it is an array of finite numbers, else :meth:`check_q` of it.
 
-        This is the hot path of :meth:`fk` and :meth:`jacobian` (one compiled check, about
-        0.05 µs); a wrong size is left to Pinocchio, whose size error the callers turn into
-        :meth:`check_q`'s clear message.
+        This is the hot path of :meth:`fk` and :meth:`jacobian` (one compiled check); a wrong
+        size is left to Pinocchio, whose size error the callers turn into :meth:`check_q`'s
+        clear message. Models with unit pairs or quaternions always go through
+        :meth:`check_q`.
         """
-        return q if _finite_vector(q) else self.check_q(q)
+        return q if self._plain_q and _finite_vector(q) else self.check_q(q)
 
     def within_limits(self, q: np.ndarray, tol: float = 1e-9) -> bool:
         """True if ``q`` lies within the position limits (with tolerance ``tol``)."""
@@ -489,7 +493,7 @@ class Robot:
             fid = self._fids[frame]
         except (KeyError, TypeError):
             fid = self.frame_id(frame)
-        if not _finite_vector(q):  # inlined _q: this is the hot path
+        if not (self._plain_q and _finite_vector(q)):  # inlined _q: this is the hot path
             q = self.check_q(q)
         model, data = self.model, self.data
         try:
@@ -521,7 +525,7 @@ class Robot:
             raise KinframeError(
                 f"unknown Jacobian reference {reference!r}; use one of {', '.join(REFERENCES)}"
             )
-        if not _finite_vector(q):  # inlined _q: this is the hot path
+        if not (self._plain_q and _finite_vector(q)):  # inlined _q: this is the hot path
             q = self.check_q(q)
         try:
             J = _frame_jacobian(self.model, self.data, q, fid, ref)
@@ -591,6 +595,21 @@ def _q_names(model: pin.Model) -> list[str]:
         else:
             names.extend(f"{jname}[{k}]" for k in range(joint.nq))
     return names
+
+
+#: Which frame a name means when several share it: a link's frame before a joint's.
+_FRAME_PRIORITY = {pin.FrameType.BODY: 3, pin.FrameType.OP_FRAME: 2, pin.FrameType.FIXED_JOINT: 1}
+
+
+def _frame_ids(model: pin.Model) -> dict[str, int]:
+    """Frame name → index; where a link and a joint share a name, the link's frame."""
+    ids: dict[str, int] = {}
+    for i, frame in enumerate(model.frames):
+        known = ids.get(frame.name)
+        rank = _FRAME_PRIORITY.get(frame.type, 0)
+        if known is None or rank >= _FRAME_PRIORITY.get(model.frames[known].type, 0):
+            ids[frame.name] = i
+    return ids
 
 
 def _end_effector(model: pin.Model) -> str:

@@ -275,7 +275,10 @@ def test_urdf_errors_give_urdfdoms_reason_in_one_message(tmp_path, capfd, body, 
 
 
 def test_locking_joints_builds_a_reduced_robot(panda):
-    full = load_robot("panda")
-    assert full.nq == 9 and panda.nq == 7
+    full = load_robot("panda")  # panda_finger_joint2 mimics panda_finger_joint1
+    assert full.nq == 8 and panda.nq == 7
     q = panda.random_configuration(3)
-    np.testing.assert_allclose(panda.fk(q), full.fk(np.r_[q, 0.0, 0.0]), atol=1e-12)
+    np.testing.assert_allclose(panda.fk(q), full.fk(np.r_[q, 0.0]), atol=1e-12)
+    # Holding a leader holds its mimic joints too.
+    held = full.locked(["panda_finger_joint1"])
+    assert held.nq == 7 and set(held.held_joints) == {"panda_finger_joint1", "panda_finger_joint2"}
