@@ -130,3 +130,42 @@ class MissingExtraError(KinframeError):
         super().__init__(
             f"{module} is not installed; install it with: pip install 'kinframe[{extra}]'"
         )
+
+
+class MeshNotFoundError(KinframeError):
+    """A visual mesh of a URDF cannot be found, or Pinocchio cannot load it.
+
+    Attributes:
+        uri: the mesh's ``filename`` as the URDF writes it (``package://NAME/…``, a path, …).
+        urdf: the URDF file.
+        searched: the folders that were searched, in order.
+        detail: what was looked for, or Pinocchio's complaint.
+        others: how many other meshes of the URDF are missing too.
+    """
+
+    def __init__(
+        self,
+        uri: str,
+        urdf: str,
+        searched: Sequence[str] = (),
+        detail: str = "",
+        others: int = 0,
+    ):
+        self.uri = uri
+        self.urdf = str(urdf)
+        self.searched = [str(s) for s in searched]
+        self.detail = detail or "not found"
+        self.others = others
+        where = f" in {_listing(self.searched, limit=8)}" if self.searched else ""
+        more = f" (and {others} other mesh(es) missing)" if others else ""
+        if self.searched:
+            fix = (
+                "give the folder that holds its package with --package-dir DIR "
+                "(Python: package_dirs=[DIR]) or set ROS_PACKAGE_PATH"
+            )
+        else:  # an absolute path, a file:// URI or a file Pinocchio cannot read
+            fix = "fix the mesh or its path in the URDF"
+        super().__init__(
+            f"mesh {uri!r} of {self.urdf}: {self.detail}{where}{more}; {fix}, "
+            f"or show the robot without meshes with --no-visuals"
+        )

@@ -5,10 +5,16 @@
     kinframe view planar_2r --q 0.3 1.2 --frame base_link tool --open
     kinframe view rhino_xr --frames all --screenshot rhino.png
     kinframe view ur5 --zmq-url tcp://127.0.0.1:6000      # a running meshcat-server
+    kinframe view my_robot.urdf --package-dir ~/ws/src    # where package://NAME/... lives
+    kinframe view my_robot.urdf --no-visuals              # no meshes: the kinematic skeleton
 
 Without ``--zmq-url`` the command starts its own meshcat server, prints the viewer URL and
 serves until Ctrl-C. With ``--zmq-url`` it sends the scene to that server and returns (the
 server keeps the scene). ``--screenshot`` saves a PNG with headless Chromium and returns.
+
+Meshes named ``package://NAME/...`` are looked for in the ``--package-dir`` folders, then
+``ROS_PACKAGE_PATH``, then the URDF's own folder and its ancestors (see :mod:`kinframe.packages`);
+a mesh that is not found stops the command with one line before any server starts.
 """
 
 from __future__ import annotations
@@ -60,7 +66,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--no-visuals",
         action="store_true",
-        help="ignore the visual geometry: draw links as bars between frame origins",
+        help="load no meshes: draw the kinematic skeleton (bars between joint and frame "
+        "origins, a triad at every link)",
+    )
+    p.add_argument(
+        "--package-dir",
+        action="append",
+        type=Path,
+        metavar="DIR",
+        help="a folder holding the packages of the URDF's package://NAME/... meshes (DIR/NAME "
+        "or the package itself); searched before ROS_PACKAGE_PATH and the URDF's own "
+        "folders; repeat for more",
     )
     p.add_argument(
         "--target",
@@ -130,7 +146,11 @@ def cmd_view(args: argparse.Namespace) -> int:
             "--port is for the server kinframe starts; with --zmq-url the running server "
             "already has its port: drop one of them"
         )
-    robot = load_robot(args.robot)
+    package_dirs = list(args.package_dir or [])
+    for folder in package_dirs:
+        if not folder.is_dir():
+            raise KinframeError(f"--package-dir {folder}: no such folder")
+    robot = load_robot(args.robot, package_dirs=package_dirs)
     values = parse_numbers(args.q, "--q")
     q = robot.neutral() if values is None else robot.check_q(values)
     frames = ["all"] if args.frames == "all" else list(args.frame)
@@ -141,6 +161,10 @@ def cmd_view(args: argparse.Namespace) -> int:
     points = _load_array(args.points, "--points") if args.points else None
     trajectory = _load_trajectory(args.trajectory, robot) if args.trajectory else None
     target = parse_numbers(args.target, "--target") if args.target else None
+    if not args.no_visuals:
+        # Find every mesh before starting a server: a missing one is a one-line error that
+        # suggests --package-dir or --no-visuals.
+        robot.visual_model  # noqa: B018 - loads and checks the visual geometry
 
     from kinframe.viz import Viewer
 

@@ -66,9 +66,10 @@ class Viewer:
             starts a server owned by this viewer and stopped by :meth:`close`.
         port: web port when starting a server (``None``: the first free one from 7000).
         open: open the viewer page in the default web browser.
-        visuals: draw the robot's visual geometry. Without geometry (``False``, or a URDF with
-            no ``<visual>``), the robot is drawn as bars between frame origins with a triad at
-            every link frame.
+        visuals: draw the robot's visual geometry (``robot.visual_model``, whose meshes are
+            found as :mod:`kinframe.packages` describes). Without geometry (``False``, or a URDF
+            with no ``<visual>``), the robot is drawn as bars between frame origins with a triad
+            at every link frame, and no mesh is looked for.
         skeleton: draw those bars; ``None`` does so when no geometry is drawn.
         root: scene path under ``/meshcat`` for everything this viewer draws.
         timeout: seconds to wait for any reply of the server before raising.
@@ -77,6 +78,7 @@ class Viewer:
         ViewerConnectionError: no server answers at ``zmq_url`` within ``timeout``.
         PortInUseError: ``port`` is taken.
         MissingExtraError: meshcat is not installed (``pip install 'kinframe[viz]'``).
+        MeshNotFoundError: with ``visuals``, a mesh of the URDF cannot be found or loaded.
     """
 
     def __init__(

@@ -1,0 +1,264 @@
+"""Finding a URDF's meshes: ``package://`` URIs, ROS package paths, and the visual geometry.
+
+A URDF names its meshes as ``package://NAME/path/in/package``, ``file:///absolute/path``, a path
+relative to the URDF's folder, or an absolute path. :func:`package_search_dirs` lists the folders
+that may hold package ``NAME``, in the usual order:
+
+1. the folders the user gives (``--package-dir DIR``, ``package_dirs=[...]``);
+2. each entry of ``ROS_PACKAGE_PATH`` (ROS 1), then ``<prefix>/share`` for each entry of
+   ``AMENT_PREFIX_PATH`` (ROS 2; Pinocchio searches both too);
+3. the URDF's own folder and each of its ancestors, so that a URDF inside its package
+   (``…/NAME/urdf/robot.urdf``) or next to it finds ``NAME``.
+
+``package://NAME/rest`` is the first ``D/NAME/rest`` that exists over those folders ``D`` (as
+Pinocchio searches its ``package_dirs``), or ``D/rest`` when ``D`` is itself the package: a
+folder called ``NAME`` or whose ``package.xml`` declares ``<name>NAME</name>`` (a git checkout
+``NAME-main/`` or a ``--package-dir`` that points at the package rather than its parent).
+
+:func:`load_visual_model` checks that every visual mesh resolves, then has Pinocchio build the
+visual :class:`pinocchio.GeometryModel` from exactly those files; a mesh that cannot be found
+(or loaded) raises :class:`~kinframe.exceptions.MeshNotFoundError` with a one-line message.
+"""
+
+from __future__ import annotations
+
+import html
+import os
+import re
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from pathlib import Path
+from urllib.parse import unquote
+from xml.parsers import expat
+
+import pinocchio as pin
+
+from kinframe.exceptions import MeshNotFoundError, URDFError
+
+__all__ = ["load_visual_model", "package_search_dirs", "resolve_mesh_uri", "visual_mesh_uris"]
+
+#: URI schemes resolved through the package search folders (Gazebo's ``model://`` as well,
+#: which Pinocchio treats like ``package://``).
+PACKAGE_SCHEMES = ("package", "model")
+
+# A filename="…" or filename='…' attribute in the URDF text (the value as written, escaped).
+_FILENAME_ATTRIBUTE = re.compile(r"""(\bfilename\s*=\s*)(?:"([^"]*)"|'([^']*)')""")
+
+
+def package_search_dirs(
+    urdf_path: str | Path | None, extra_dirs: Sequence[str | Path] = ()
+) -> list[Path]:
+    """The folders searched for ``package://NAME/…`` meshes, in order, without duplicates.
+
+    Args:
+        urdf_path: the URDF file (its folder and that folder's ancestors come last); ``None``
+            for none.
+        extra_dirs: folders given by the user, searched first.
+
+    Returns:
+        Absolute folders: ``extra_dirs``, ``ROS_PACKAGE_PATH``'s entries, ``AMENT_PREFIX_PATH``'s
+        entries with ``/share``, then the URDF's folder and its ancestors up to the root.
+    """
+    candidates = [Path(d).expanduser() for d in extra_dirs]
+    candidates += [Path(p) for p in _env_paths("ROS_PACKAGE_PATH")]
+    candidates += [Path(p) / "share" for p in _env_paths("AMENT_PREFIX_PATH")]
+    if urdf_path is not None:
+        folder = Path(os.path.abspath(urdf_path)).parent
+        candidates += [folder, *folder.parents]
+    seen: set[Path] = set()
+    dirs = []
+    for candidate in candidates:
+        absolute = Path(os.path.abspath(candidate))
+        if absolute not in seen:
+            seen.add(absolute)
+            dirs.append(absolute)
+    return dirs
+
+
+def resolve_mesh_uri(uri: str, urdf_path: str | Path, search_dirs: Sequence[str | Path]) -> Path:
+    """The mesh file a URDF's ``filename`` refers to.
+
+    Args:
+        uri: ``package://NAME/rest`` (or ``model://``), ``file:///abs/path``, a path relative
+            to the URDF's folder, or an absolute path.
+        urdf_path: the URDF file that names the mesh.
+        search_dirs: the package folders, as from :func:`package_search_dirs`; a relative path
+            not next to the URDF is looked for in them too (as Pinocchio does).
+
+    Returns:
+        The absolute path of an existing file.
+
+    Raises:
+        MeshNotFoundError: no such file, naming the URI, the URDF and the folders searched.
+    """
+    text = uri.strip()
+    urdf_folder = Path(os.path.abspath(urdf_path)).parent
+    dirs = [Path(d) for d in search_dirs]
+    scheme, separator, rest = text.partition("://")
+    if not separator:
+        path = Path(text)
+        if path.is_absolute():
+            return _existing(path, uri, urdf_path)
+        for folder in [urdf_folder, *dirs]:
+            if (folder / path).is_file():
+                return Path(os.path.abspath(folder / path))
+        raise MeshNotFoundError(uri, str(urdf_path), [urdf_folder, *dirs], f"no file {text}")
+    if scheme == "file":
+        # file:///abs/path → /abs/path; a relative file:// path is read from the URDF's folder.
+        path = Path(unquote(rest))
+        return _existing(path if path.is_absolute() else urdf_folder / path, uri, urdf_path)
+    if scheme not in PACKAGE_SCHEMES:
+        raise MeshNotFoundError(
+            uri,
+            str(urdf_path),
+            detail=f"the {scheme}:// scheme is not supported (use package://, file:// or a path)",
+        )
+    name, _, inner = rest.partition("/")
+    if not name or not inner:
+        raise MeshNotFoundError(
+            uri, str(urdf_path), detail=f"a {scheme}:// URI must read {scheme}://NAME/PATH"
+        )
+    for folder in dirs:
+        candidate = folder / name / inner
+        if candidate.is_file():
+            return candidate
+        if _is_package(folder, name) and (folder / inner).is_file():
+            return folder / inner
+    raise MeshNotFoundError(
+        uri, str(urdf_path), dirs, f"no package folder {name!r} holding {inner}"
+    )
+
+
+def visual_mesh_uris(urdf_path: str | Path) -> list[str]:
+    """The ``filename`` of every ``<link><visual><geometry><mesh>``, in order, once each.
+
+    The URDF is read without XML namespace processing, so attributes such as ``drake:…`` or
+    ``gazebo:…`` (declared or not) are simply ignored, as Pinocchio ignores them.
+
+    Raises:
+        URDFError: the file cannot be read or is not well-formed XML.
+    """
+    return list(dict.fromkeys(_visual_meshes(_read(Path(urdf_path)), str(urdf_path))))
+
+
+def load_visual_model(
+    model: pin.Model, urdf_path: str | Path, extra_dirs: Sequence[str | Path] = ()
+) -> pin.GeometryModel:
+    """Pinocchio's visual geometry of ``model``, from its URDF, with every mesh found first.
+
+    Each visual mesh URI is resolved with :func:`resolve_mesh_uri` over
+    :func:`package_search_dirs` ``(urdf_path, extra_dirs)``; Pinocchio then builds the geometry
+    from the URDF with those resolved files (so what was checked is what is loaded) and the same
+    folders as ``package_dirs``.
+
+    Args:
+        model: the kinematic model built from the same URDF (possibly reduced by locked joints).
+        urdf_path: the URDF file.
+        extra_dirs: folders given by the user (``--package-dir``), searched first.
+
+    Raises:
+        MeshNotFoundError: a mesh cannot be found (the message names the first one, the folders
+            searched and how many others are missing) or Pinocchio cannot load it.
+        URDFError: the URDF cannot be read or is not well-formed XML.
+    """
+    path = Path(urdf_path)
+    data = _read(path)
+    dirs = package_search_dirs(path, extra_dirs)
+    resolved: dict[str, Path] = {}
+    missing: list[MeshNotFoundError] = []
+    for uri in dict.fromkeys(_visual_meshes(data, str(path))):
+        try:
+            resolved[uri] = resolve_mesh_uri(uri, path, dirs)
+        except MeshNotFoundError as exc:
+            missing.append(exc)
+    if missing:
+        first = missing[0]
+        raise MeshNotFoundError(
+            first.uri, first.urdf, first.searched, first.detail, others=len(missing) - 1
+        )
+    text = _with_resolved_meshes(data.decode("utf-8", errors="replace"), resolved)
+    try:
+        return pin.buildGeomFromUrdfString(
+            model, text, pin.GeometryType.VISUAL, package_dirs=[str(d) for d in dirs]
+        )
+    except (ValueError, RuntimeError) as exc:
+        message = " ".join(str(exc).split()) or type(exc).__name__
+        # coal prefixes the source file and function, and adds a generic hint: keep the reason.
+        message = message.rpartition(" message: ")[2].partition(" Hint:")[0].strip()
+        uri = next((u for u, p in resolved.items() if str(p) in message), "")
+        raise MeshNotFoundError(
+            uri or "(visual geometry)", str(path), detail=f"Pinocchio cannot load it: {message}"
+        ) from None
+
+
+# -- helpers -------------------------------------------------------------------------------------
+def _env_paths(variable: str) -> list[str]:
+    return [entry for entry in os.environ.get(variable, "").split(os.pathsep) if entry]
+
+
+def _existing(path: Path, uri: str, urdf_path: str | Path) -> Path:
+    if path.is_file():
+        return Path(os.path.abspath(path))
+    raise MeshNotFoundError(uri, str(urdf_path), detail=f"no file {path}")
+
+
+def _is_package(folder: Path, name: str) -> bool:
+    """True if ``folder`` is ROS package ``name``: so named, or so declared by its package.xml."""
+    if folder.name == name:
+        return True
+    manifest = folder / "package.xml"
+    if not manifest.is_file():
+        return False
+    try:
+        declared = ET.parse(manifest).getroot().findtext("name")
+    except (ET.ParseError, OSError):
+        return False  # not a readable manifest: not a package we can name
+    return declared is not None and declared.strip() == name
+
+
+def _read(path: Path) -> bytes:
+    try:
+        return path.read_bytes()
+    except OSError as exc:
+        raise URDFError(str(path), exc.strerror or str(exc)) from None
+
+
+def _visual_meshes(data: bytes, where: str) -> list[str]:
+    """Mesh filenames under ``robot/link/visual/geometry/mesh``, with repeats, in file order.
+
+    expat without a namespace separator reads ``drake:foo`` as a plain attribute name, so
+    undeclared prefixes, which ElementTree refuses, parse fine.
+    """
+    parser = expat.ParserCreate()
+    stack: list[str] = []
+    found: list[str] = []
+
+    def start(tag: str, attributes: dict[str, str]) -> None:
+        stack.append(tag)
+        if stack[-4:] == ["link", "visual", "geometry", "mesh"] and "filename" in attributes:
+            found.append(attributes["filename"])
+
+    def end(tag: str) -> None:
+        stack.pop()
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = end
+    try:
+        parser.Parse(data, True)
+    except expat.ExpatError as exc:
+        raise URDFError(where, f"not well-formed XML ({exc})") from None
+    return found
+
+
+def _with_resolved_meshes(text: str, resolved: dict[str, Path]) -> str:
+    """The URDF text with each resolved mesh URI replaced by its absolute file path."""
+
+    def replace(match: re.Match) -> str:
+        raw = match.group(2) if match.group(2) is not None else match.group(3)
+        path = resolved.get(html.unescape(raw))
+        if path is None:
+            return match.group(0)
+        escaped = html.escape(str(path), quote=True)
+        return f'{match.group(1)}"{escaped}"'
+
+    return _FILENAME_ATTRIBUTE.sub(replace, text)
