@@ -1,18 +1,19 @@
 """Every robot a user can name, and URDFs from other packages, through the whole model layer.
 
-The corpus: every robot ``kinframe robots`` lists (the chapter's and example-robot-data's), the
-URDFs shipped by two other PyPI packages (rtb-data: industrial arms with ``package://`` meshes
-and a broken ``test.urdf``; upkie-description: a wheeled biped, also with a floating base) and
-the test URDFs of this repository (mimic joints, a spherical wrist). Each loads or is refused in
-one line; FK and Jacobians equal bare Pinocchio on seeded random joint values; IK to
-FK-generated targets passes an independent FK check.
+The corpus (tests/_corpus.py): every robot ``kinframe robots`` lists (the chapter's and
+example-robot-data's), the URDFs shipped by two other PyPI packages (rtb-data: industrial arms
+with ``package://`` meshes and a broken ``test.urdf``; upkie-description: a wheeled biped, also
+with a floating base) and the test URDFs of this repository (mimic joints, a spherical wrist).
+Each loads or is refused in one line; FK and Jacobians equal bare Pinocchio on seeded random
+joint values; IK to FK-generated targets passes an independent FK check; the CLI's ``--json``
+joint vectors match ``joint_names``.
 """
 
 from __future__ import annotations
 
 import functools
-import importlib
-from dataclasses import dataclass
+import importlib.util
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,50 +22,22 @@ import pytest
 
 import kinframe
 from kinframe.exceptions import KinframeError
-from kinframe.registry import (
-    BUNDLED,
-    example_robot_data_names,
-    example_robot_data_unloadable,
-    example_robot_data_urdf,
-    urdf_dir,
-)
-
-DATA = Path(__file__).parent / "data"
+from kinframe.registry import example_robot_data_names, example_robot_data_unloadable
 
 
-@dataclass(frozen=True)
-class Case:
-    """One robot of the corpus: how a user names it and the URDF behind it."""
-
-    id: str
-    name: str  # what the user passes to load_robot / the CLI
-    urdf: Path | None
-    floating_base: bool = False
-
-    def load(self) -> kinframe.Robot:
-        return kinframe.load_robot(self.name, floating_base=self.floating_base)
+def _load_corpus():
+    """tests/_corpus.py, loaded once (the suite imports test files by path, not as a package)."""
+    if "kinframe_test_corpus" not in sys.modules:
+        path = Path(__file__).with_name("_corpus.py")
+        spec = importlib.util.spec_from_file_location("kinframe_test_corpus", path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module  # dataclasses look their module up there
+        spec.loader.exec_module(module)
+    return sys.modules["kinframe_test_corpus"]
 
 
-def _package_urdfs(module: str) -> list[Path]:
-    # Test dependencies (the test extra): a missing one must fail, not skip.
-    return sorted(Path(importlib.import_module(module).__file__).parent.rglob("*.urdf"))
-
-
-def _corpus() -> list[Case]:
-    cases = [Case(n, n, urdf_dir() / f"{n}.urdf") for n in BUNDLED]
-    cases += [Case(n, n, example_robot_data_urdf(n)) for n in example_robot_data_names()]
-    cases += [Case("solo12-floating", "solo12", example_robot_data_urdf("solo12"), True)]
-    for module in ("rtbdata", "upkie_description"):
-        for path in _package_urdfs(module):
-            cases.append(Case(f"{module}:{path.stem}", str(path), path))
-    upkie = next(c for c in cases if c.id == "upkie_description:upkie")
-    cases.append(Case("upkie-floating", upkie.name, upkie.urdf, True))
-    cases += [Case(f"data:{p.stem}", str(p), p) for p in sorted(DATA.glob("*.urdf"))]
-    return cases
-
-
-CORPUS = _corpus()
-IDS = [c.id for c in CORPUS]
+_corpus = _load_corpus()
+Case, CORPUS, IDS = _corpus.Case, _corpus.CORPUS, _corpus.IDS
 
 
 @functools.cache
