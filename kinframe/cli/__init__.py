@@ -13,9 +13,10 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import entry_points
 
+from kinframe.cli._format import cli_terms
 from kinframe.exceptions import KinframeError, UnreachableTargetError
 
-__all__ = ["EXIT_ERROR", "EXIT_UNREACHABLE", "build_parser", "main"]
+__all__ = ["EXIT_ERROR", "EXIT_UNREACHABLE", "build_parser", "cli_terms", "main"]
 
 EXIT_ERROR = 2
 EXIT_UNREACHABLE = 3
@@ -113,10 +114,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.handler(args) or 0)
     except UnreachableTargetError as exc:
-        print(f"kinframe: {exc}", file=sys.stderr)
+        print(f"kinframe: {cli_terms(str(exc), args.command)}", file=sys.stderr)
         return EXIT_UNREACHABLE
     except KinframeError as exc:
-        print(f"kinframe: error: {exc}", file=sys.stderr)
+        print(f"kinframe: error: {cli_terms(str(exc), args.command)}", file=sys.stderr)
         return EXIT_ERROR
     except KeyboardInterrupt:
         print("kinframe: interrupted", file=sys.stderr)

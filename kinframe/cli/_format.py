@@ -90,8 +90,8 @@ def _plain(obj: object) -> object:
         return _plain(obj.tolist())
     if isinstance(obj, np.generic):
         return _plain(obj.item())
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
+    if isinstance(obj, float):
+        return obj + 0.0 if math.isfinite(obj) else None  # + 0.0: no -0.0 in the output
     return obj
 
 
@@ -108,3 +108,45 @@ def fmt_matrix(M: np.ndarray, indent: str = "  ", digits: int = 6) -> str:
 def fmt_vector(v: np.ndarray, digits: int = 6) -> str:
     v = np.asarray(v, dtype=float).reshape(-1) + 0.0
     return "[" + ", ".join(f"{x:.{digits}f}" for x in v) + "]"
+
+
+def fmt_values(names: Sequence[str], values: np.ndarray, digits: int = 6) -> str:
+    """Joint values against their names: ``q = [0.3, 1.1]  (joint1, joint2)``."""
+    names = list(names)
+    if not names:
+        return "q = []  (no joint values: the robot has no moving joints)"
+    return f"q = {fmt_vector(values, digits)}  ({', '.join(names)})"
+
+
+#: API terms of IK solver messages and the ``kinframe ik`` options that say the same, longest
+#: first.
+_IK_TERMS = (
+    ("target.pitch/roll", "--pitch/--roll"),
+    ("pitch/roll goals", "--pitch/--roll goals"),
+    ("target.rotation", "--rpy"),
+    ("target.phi [rad]", "--rpy YAW [rad]"),
+    ("target.phi", "--rpy YAW"),
+    ("target.pitch", "--pitch"),
+    ("target.roll", "--roll"),
+    ("a numeric method (dls, sr or pinv)", "--method dls, sr or pinv"),
+    ("a numeric IK solver", "--method dls (or sr, pinv)"),
+    ("give a rotation", "give --rpy"),
+    ("n_solutions", "--solutions"),
+    ("free_joint", "--free-joint"),
+    ("a target position", "--target"),
+)
+
+
+def cli_terms(message: str, command: str | None = "ik") -> str:
+    """``message`` with the API's names of IK inputs replaced by the options of ``command``.
+
+    Solvers phrase their errors for Python callers (``target.rotation``); on the command line of
+    ``kinframe ik`` the same input is ``--rpy``, so the message names that instead. Other
+    commands' messages are left as they are.
+    """
+    if command != "ik":
+        return message
+    for api, cli in _IK_TERMS:
+        message = message.replace(api, cli)
+    # "(a sample … is in details['family'])": the command prints that sample as its solutions.
+    return re.sub(r" \([^()]*details\['family'\]\)", "", message)

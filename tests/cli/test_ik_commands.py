@@ -104,7 +104,7 @@ def test_metrics_json_at_homework_2c_posture(capsys):
         (["ik", "planar_2r", "--target", "1", "1", "--rpy", "0.1", "0", "0"], "planar"),
         (["ik", "ur5", "--target", "0.3", "0.2", "0.4", "--rpy", "1", "2"], "roll pitch yaw"),
         (["ik", "finger_on_arm", "--target", "0.5", "0", "--method", "analytic"], "closed-form"),
-        (["metrics", "planar_2r", "--q", "1"], "expects 2 joint values"),
+        (["metrics", "planar_2r", "--q", "1"], "takes 2 joint values (joint1, joint2)"),
     ],
 )
 def test_bad_ik_input_is_one_line_and_exit_2(capsys, argv, message):
@@ -114,7 +114,7 @@ def test_bad_ik_input_is_one_line_and_exit_2(capsys, argv, message):
 
 
 def test_distinct_numeric_solutions_and_a_self_motion_family(capsys):
-    robot = load_robot("panda")
+    robot = load_robot("panda").locked(["panda_finger_joint1"])  # the CLI holds the fingers
     T = robot.fk(robot.random_configuration(11))
     import pinocchio as pin
 
@@ -155,3 +155,194 @@ def test_without_the_backend_a_6r_answer_says_how_to_get_every_solution(capsys, 
         capsys, "ik", "ur5", "--target", "0.4", "0.2", "0.3", "--rpy", "pi", "0", "0"
     )
     assert "(subproblem, 8 solutions)" in out and "note:" not in out
+
+
+README_FAMILY = (
+    *("ik", "panda", "--target", "0.4", "0.1", "0.5", "--rpy", "3.14159", "0", "0"),
+    *("--family", "8", "--all"),
+)
+
+
+def test_the_readme_self_motion_moves_the_arm_and_says_what_it_skipped(capsys):
+    import pinocchio as pin
+
+    code, out, _ = run(capsys, *README_FAMILY, "--json")
+    assert code == 0
+    data = json.loads(out)
+    family = data["family"]
+    assert family["requested"] == 8
+    assert family["found"] + family["skipped"] == 8
+    assert len(family["skipped_samples"]) == family["skipped"]
+    assert sum(family["skipped_by_reason"].values()) == family["skipped"]
+    assert family["redundancy"] == 1
+    members = family["found"] + family["first_solution_added"]
+    assert data["solution_count"] == len(data["solutions"]) == members >= 5
+    # The command line holds the fingers by default; its joint vectors are the arm's values.
+    robot = load_robot("panda").locked(list(data["held"]))
+    names = data["joint_names"]
+    assert names == robot.value_names
+    assert family["free_joint"] in [f"panda_joint{k}" for k in range(1, 8)]  # never a finger
+    arm = [names.index(f"panda_joint{k}") for k in range(1, 8)]
+    fingers = [i for i, name in enumerate(names) if "finger" in name]
+    Q = np.array(data["solutions"])
+    assert np.ptp(Q[:, arm], axis=0).max() > 0.1  # the family moves the arm
+    assert not fingers or np.ptp(Q[:, fingers], axis=0).max() == 0.0  # and holds the fingers
+    model = robot.model
+    pdata = model.createData()
+    fid = model.getFrameId("panda_hand")
+    R = pin.rpy.rpyToMatrix(np.array([3.14159, 0.0, 0.0]))
+    for q in Q:
+        pin.framesForwardKinematics(model, pdata, q)
+        M = pdata.oMf[fid]
+        assert np.linalg.norm(M.translation - [0.4, 0.1, 0.5]) < 1e-6
+        assert np.linalg.norm(pin.log3(M.rotation.T @ R)) < 1e-5
+    # The text output says the same: the sweep, and each reason a sample was skipped for.
+    code, out, _ = run(capsys, *README_FAMILY)
+    assert code == 0
+    line = next(s for s in out.splitlines() if s.startswith("  family: "))
+    assert (
+        f"swept {family['free_joint']} over 8 samples: {family['found']} solved, "
+        f"{family['skipped']} skipped" in line
+    )
+    for n in family["skipped_by_reason"].values():
+        assert f"{n} with " in line
+
+
+def test_a_free_joint_that_does_not_move_the_frame_is_one_line_and_exit_2(capsys):
+    code, _, err = run(
+        capsys, *README_FAMILY, "--free-joint", "panda_finger_joint1", "--lock", "none"
+    )
+    assert code == EXIT_ERROR and err.count("\n") == 1
+    assert "panda_finger_joint1 cannot be the free joint" in err
+    assert "Jacobian column is zero" in err and "panda_joint1, panda_joint2" in err
+
+
+# -- joint values in, joint values out --------------------------------------------------------
+KINOVA = ("ik", "kinova", "--frame", "j2s6s200_end_effector", "--target", "0.3", "0.2", "0.6")
+
+
+def test_kinova_ik_prints_six_joint_values_against_six_names(capsys):
+    robot = load_robot("kinova")  # continuous joints: nq 9, 6 joint values
+    assert robot.nq == 9 and robot.n_values == 6
+    code, out, _ = run(capsys, *KINOVA, "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["frame"] == "j2s6s200_end_effector"
+    assert data["joint_names"] == robot.value_names
+    assert [len(q) for q in data["solutions"]] == [6]
+    assert len(data["q0"]) == 6
+    q = robot.q_from_values(data["solutions"][0])
+    np.testing.assert_allclose(robot.position(q, data["frame"]), [0.3, 0.2, 0.6], atol=1e-9)
+    code, out, _ = run(capsys, *KINOVA)
+    line = next(s for s in out.splitlines() if s.startswith("  solution 1: q = ["))
+    values, names = line.split("q = [")[1].split("]  (")
+    assert len(values.split(", ")) == 6
+    assert names.rstrip(")").split(", ") == robot.value_names
+    np.testing.assert_allclose(
+        [float(v) for v in values.split(", ")], data["solutions"][0], atol=1e-6
+    )
+
+
+def test_ik_q0_takes_joint_values_or_pairs(capsys):
+    robot = load_robot("kinova")
+    guess = robot.values_from_q(robot.random_configuration(3))
+    argv = [*KINOVA, "--method", "dls", "--json", "--q0"]
+    code, out, _ = run(capsys, *argv, *map(str, guess))
+    assert code == 0
+    np.testing.assert_allclose(json.loads(out)["q0"], guess)
+    code, out, _ = run(capsys, *argv, "j2s6s200_joint_2=2.5")
+    assert code == 0
+    q0 = json.loads(out)["q0"]
+    assert q0[1] == 2.5 and q0[0] == 0.0
+    code, _, err = run(capsys, *argv, *map(str, robot.random_configuration(3)))  # Pinocchio's q
+    assert code == 2 and "--q0: kinova takes 6 joint values" in err
+
+
+def test_floating_base_ik_gives_18_values_and_says_how_far_the_base_moved(capsys):
+    robot = load_robot("solo12", floating_base=True)
+    argv = ("ik", "solo12", "--floating-base", "--target", "0.2", "0.15", "-0.25")
+    code, out, _ = run(capsys, *argv, "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["joint_names"] == robot.value_names and len(data["joint_names"]) == 18
+    (solution,) = data["solutions"]
+    assert len(solution) == 18
+    q = robot.q_from_values(solution)
+    np.testing.assert_allclose(robot.position(q, data["frame"]), [0.2, 0.15, -0.25], atol=1e-9)
+    # The base started at the neutral pose (origin, identity rotation)
+    import pinocchio as pin
+
+    (moved,) = data["base_moved"]
+    assert moved["translation"] == pytest.approx(np.linalg.norm(solution[:3]))
+    rotation = pin.rpy.rpyToMatrix(np.array(solution[3:6]))
+    assert moved["rotation"] == pytest.approx(np.linalg.norm(pin.log3(rotation)))
+    assert moved["translation"] > 0.01
+    code, out, _ = run(capsys, *argv)
+    assert f"base moved: {moved['translation']:.4g} m, {moved['rotation']:.4g} rad" in out
+    # Fixed by default: 12 values and no base motion
+    code, out, _ = run(capsys, "ik", "solo12", "--target", "0.2", "0.15", "-0.25", "--json")
+    fixed = json.loads(out)
+    assert code == 0 and fixed["base_moved"] is None and len(fixed["solutions"][0]) == 12
+
+
+def test_metrics_names_the_joint_values_and_the_gradient_columns(capsys):
+    code, out, _ = run(capsys, "metrics", "kinova", "--q", "j2s6s200_joint_2=2", "--json")
+    assert code == 0
+    data = json.loads(out)
+    assert data["frame"] == "j2s6s200_end_effector" and len(data["joint_names"]) == 6
+    assert len(data["q"]) == 6 and data["q"][1] == 2.0
+    assert len(data["manipulability_gradient"]) == 6
+    assert data["gradient_columns"] == data["joint_names"]
+    code, out, _ = run(
+        capsys, "metrics", "solo12", "--floating-base", "--task", "position", "--json"
+    )
+    data = json.loads(out)
+    robot = load_robot("solo12", floating_base=True)
+    assert data["joint_names"] == robot.value_names and len(data["q"]) == 18
+    assert data["gradient_columns"] == robot.velocity_names
+    assert len(data["manipulability_gradient"]) == 18
+    code, out, _ = run(capsys, "metrics", "solo12", "--floating-base", "--task", "position")
+    assert "per Jacobian column: root_joint.vx" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "says"),
+    [
+        (["ur5", "--target", "0.3", "0.1", "0.2", "--pitch", "1"], "--rpy"),
+        (
+            ["rhino_xr", "--target", "0.3", "0.1", "0.2", "--pitch", "1", "--rpy", "0", "0", "0"],
+            "either as --rpy or as the Rhino XR's --pitch/--roll",
+        ),
+        (["planar_2r", "--target", "1", "1", "--pitch", "1"], "--rpy YAW"),
+        (["ur5", "--target", "0.3", "0.1", "0.2", "--method", "analytic"], "give --rpy"),
+        (["finger_on_arm", "--target", "0.5", "0", "--method", "analytic"], "--method dls"),
+    ],
+)
+def test_ik_errors_speak_command_line_terms(capsys, argv, says):
+    code, _, err = run(capsys, "ik", *argv)
+    assert code == EXIT_ERROR and err.count("\n") == 1
+    assert says in err and "target." not in err and "numeric IK solver" not in err
+
+
+def test_a_redundant_reason_names_the_option_not_the_api(capsys):
+    code, out, _ = run(
+        capsys, "ik", "planar_3r", "--target", "1.5", "0.5", "--method", "analytic", "--json"
+    )
+    reason = json.loads(out)["reason"]
+    assert code == 0 and "--rpy YAW" in reason
+    assert "target.phi" not in reason and "details[" not in reason
+
+
+def test_kinova_ik_json_end_to_end():
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "kinframe.cli", *KINOVA, "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert len(data["joint_names"]) == 6 and all(len(q) == 6 for q in data["solutions"])
