@@ -28,8 +28,14 @@ from pathlib import Path
 import numpy as np
 
 from kinframe.cli._format import parse_numbers
+from kinframe.cli.model_commands import (
+    add_robot_arguments,
+    held_line,
+    joint_values_from_args,
+    robot_from_args,
+)
 from kinframe.exceptions import KinframeError
-from kinframe.robot import Robot, load_robot
+from kinframe.robot import Robot
 
 __all__ = ["cmd_view", "register"]
 
@@ -41,15 +47,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="show a robot in the browser (meshcat): frames, targets, point clouds, motions",
         description="Show ROBOT at --q in a meshcat viewer and print its URL.",
     )
-    p.add_argument(
-        "robot", metavar="ROBOT", help="bundled name, URDF path, or example-robot-data name"
-    )
-    p.add_argument(
-        "--q",
-        nargs="+",
-        metavar="Q",
-        help="joint values [rad or m]; pi/2 style allowed (default: the neutral configuration)",
-    )
+    # ROBOT, --q (joint values or NAME=VALUE pairs), --floating-base, --lock, --package-dir.
+    add_robot_arguments(p, with_frame=False, with_json=False)
     p.add_argument(
         "--frame",
         nargs="+",
@@ -70,15 +69,6 @@ def register(sub: argparse._SubParsersAction) -> None:
         "origins, a triad at every link)",
     )
     p.add_argument(
-        "--package-dir",
-        action="append",
-        type=Path,
-        metavar="DIR",
-        help="a folder holding the packages of the URDF's package://NAME/... meshes (DIR/NAME "
-        "or the package itself); searched before ROS_PACKAGE_PATH and the URDF's own "
-        "folders; repeat for more",
-    )
-    p.add_argument(
         "--target",
         nargs="+",
         metavar="X",
@@ -89,7 +79,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         nargs="+",
         action="append",
         metavar="Q",
-        help="also draw a semi-transparent robot at these joint values (repeat for more)",
+        help="also draw a semi-transparent robot at these joint values, as --q takes them "
+        "(repeat for more)",
     )
     p.add_argument(
         "--points",
@@ -101,7 +92,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--trajectory",
         metavar="FILE",
         type=Path,
-        help="animate a motion: .npz with arrays t and q, or text/.npy rows 't q1 … qn'",
+        help="animate a motion: .npz with arrays t and q (joint values, or Pinocchio's q; with "
+        "an array joint_names its columns are matched by name), or text/.npy rows 't q1 … qn'",
     )
     p.add_argument(
         "--ellipsoid",
@@ -146,18 +138,13 @@ def cmd_view(args: argparse.Namespace) -> int:
             "--port is for the server kinframe starts; with --zmq-url the running server "
             "already has its port: drop one of them"
         )
-    package_dirs = list(args.package_dir or [])
-    for folder in package_dirs:
-        if not folder.is_dir():
-            raise KinframeError(f"--package-dir {folder}: no such folder")
-    robot = load_robot(args.robot, package_dirs=package_dirs)
-    values = parse_numbers(args.q, "--q")
-    q = robot.neutral() if values is None else robot.check_q(values)
+    robot = robot_from_args(args)
+    _, q = joint_values_from_args(robot, args.q, "--q")
     frames = ["all"] if args.frames == "all" else list(args.frame)
     for name in frames:
         if name not in ("all", "world"):
             robot.frame_id(name)  # fail before starting a server, with close matches
-    ghosts = [robot.check_q(parse_numbers(g, "--ghost")) for g in args.ghost or []]
+    ghosts = [joint_values_from_args(robot, g, "--ghost")[1] for g in args.ghost or []]
     points = _load_array(args.points, "--points") if args.points else None
     trajectory = _load_trajectory(args.trajectory, robot) if args.trajectory else None
     target = parse_numbers(args.target, "--target") if args.target else None
@@ -165,6 +152,9 @@ def cmd_view(args: argparse.Namespace) -> int:
         # Find every mesh before starting a server: a missing one is a one-line error that
         # suggests --package-dir or --no-visuals.
         robot.visual_model  # noqa: B018 - loads and checks the visual geometry
+    held = held_line(robot, args)
+    if held:
+        print(held)
 
     from kinframe.viz import Viewer
 
@@ -264,19 +254,38 @@ def _load_array(path: Path, what: str) -> np.ndarray:
 
 
 def _load_trajectory(path: Path, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """(t, Q) from .npz (arrays ``t`` and ``q``) or rows ``t q1 … qn`` (.npy, .csv, text)."""
+    """(t, Q) with Q in Pinocchio's q, from .npz (arrays ``t``, ``q`` and optionally
+    ``joint_names``) or rows ``t v1 … vn`` (.npy, .csv, text) of joint values or of q."""
+    names = None
     if path.suffix == ".npz":
         try:
             with np.load(path) as data:
-                return np.asarray(data["t"], dtype=float), np.asarray(data["q"], dtype=float)
+                t, Q = np.asarray(data["t"], dtype=float), np.asarray(data["q"], dtype=float)
+                if "joint_names" in data:
+                    names = [str(n) for n in data["joint_names"]]
         except (OSError, ValueError, KeyError) as exc:
             raise KinframeError(
-                f"--trajectory: {path} must hold arrays 't' (N) and 'q' (N×{robot.nq}): {exc}"
+                f"--trajectory: {path} must hold arrays 't' (N) and 'q' (N×{robot.n_values} "
+                f"joint values): {exc}"
             ) from None
-    rows = _load_array(path, "--trajectory")
-    if rows.shape[1] != robot.nq + 1:
-        raise KinframeError(
-            f"--trajectory: each row of {path} must be 't q1 … q{robot.nq}' "
-            f"({robot.nq + 1} numbers), got {rows.shape[1]}"
-        )
-    return rows[:, 0], rows[:, 1:]
+        Q = np.atleast_2d(Q)
+    else:
+        rows = _load_array(path, "--trajectory")
+        t, Q = rows[:, 0], rows[:, 1:]
+    if names is not None:
+        # Columns by name: joints the command holds (a gripper) are dropped.
+        missing = [n for n in robot.value_names if n not in names]
+        if missing or len(names) != Q.shape[1]:
+            raise KinframeError(
+                f"--trajectory: {path} names its columns {', '.join(names)}; "
+                f"{robot.name} needs {', '.join(missing) or 'one name per column'}"
+            )
+        Q = Q[:, [names.index(n) for n in robot.value_names]]
+    if Q.shape[1] == robot.n_values:
+        return t, np.array([robot.q_from_values(row) for row in Q]).reshape(len(Q), robot.nq)
+    if Q.shape[1] == robot.nq:
+        return t, np.array([robot.check_q(row) for row in Q]).reshape(len(Q), robot.nq)
+    raise KinframeError(
+        f"--trajectory: each row of {path} must hold {robot.n_values} joint values "
+        f"({', '.join(robot.value_names)}), got {Q.shape[1]}"
+    )

@@ -91,9 +91,9 @@ def test_view_sends_the_scene_to_a_running_server(kinframe_main, capsys, meshcat
         "0.5",
         "0",
         "0",
-        "0",
     )
     assert code == 0
+    assert "held: gripper" in out  # five arm values: the gripper is held by default
     assert f"viewer at {meshcat_server.web_url}" in out and "scene sent" in out
     scene = served_scene(meshcat_server.zmq_url)
     assert len(scene.paths_under("/meshcat/kinframe/robot/visuals")) == 13
@@ -178,8 +178,8 @@ def test_dead_zmq_url_fails_within_the_timeout(free_port):
     [
         (["view", "planar_2rr"], "unknown robot 'planar_2rr'"),
         (["view", "planar_2r", "--frame", "tol"], "did you mean tool"),
-        (["view", "planar_2r", "--q", "1", "2", "3"], "expects 2 joint values"),
-        (["view", "planar_2r", "--ghost", "1"], "expects 2 joint values"),
+        (["view", "planar_2r", "--q", "1", "2", "3"], "takes 2 joint values"),
+        (["view", "planar_2r", "--ghost", "1"], "--ghost: planar_2r takes 2 joint values"),
         (["view", "planar_2r", "--zmq-url", "tcp://127.0.0.1:1", "--port", "7000"], "drop one"),
         (["view", "planar_2r", "--trajectory", "missing.npz"], "--trajectory"),
     ],
