@@ -322,6 +322,9 @@ def jacobian_derivatives(
 ) -> tuple[np.ndarray, np.ndarray]:
     """The task Jacobian and its derivatives ∂J/∂q_k, from Pinocchio's kinematic Hessians.
 
+    Models with mimic joints, for which Pinocchio has no Hessians, get the same derivatives
+    from the joints' Jacobians (Lie brackets of the motion axes).
+
     Args:
         robot, q, frame, task: as in :func:`conditioning`.
 
@@ -339,15 +342,21 @@ def jacobian_derivatives(
     nv = model.nv
     pin.computeJointJacobians(model, data, q)
     pin.updateFramePlacement(model, data, fid)
-    pin.computeJointKinematicHessians(model, data)
     # A rigid body has one spatial (WORLD) Jacobian whatever point of it we look at, so the
     # frame's WORLD Jacobian and Hessian are those of its parent joint: the placement offset of
     # the frame enters only through the change of point below.
-    J_w = pin.getJointJacobian(model, data, jid, pin.WORLD)
-    H = pin.getJointKinematicHessian(model, data, jid, pin.WORLD)
-    # Pinocchio 4.1 hands back the column-major Eigen tensor H(r, j, k) = ∂J[r, j]/∂q_k as a
-    # C-ordered (6, nv, nv) array; reading its memory in order gives [k, j, r].
-    dJ_w = np.transpose(H.ravel(order="K").reshape(nv, nv, 6), (0, 2, 1))  # (k, 6, nv)
+    # reshape: eigenpy hands back the 6×1 Jacobian of a 1-DOF robot as a flat 6-vector.
+    J_w = pin.getJointJacobian(model, data, jid, pin.WORLD).reshape(6, nv)
+    if _has_mimic(model):
+        # Pinocchio's kinematic Hessians refuse mimic joints (a gripper): the same Hessian
+        # from the joints' WORLD Jacobians.
+        dJ_w = _world_hessian(model, data, jid)
+    else:
+        pin.computeJointKinematicHessians(model, data)
+        H = pin.getJointKinematicHessian(model, data, jid, pin.WORLD)
+        # Pinocchio 4.1 hands back the column-major Eigen tensor H(r, j, k) = ∂J[r, j]/∂q_k
+        # as a C-ordered (6, nv, nv) array; reading its memory in order gives [k, j, r].
+        dJ_w = np.transpose(H.ravel(order="K").reshape(nv, nv, 6), (0, 2, 1))  # (k, 6, nv)
     p = data.oMf[fid].translation
     lin_w, ang_w = J_w[:3], J_w[3:]
     # Change of point from the world origin to the frame origin p (world-aligned axes):
@@ -363,6 +372,36 @@ def jacobian_derivatives(
     dJ = np.concatenate([dJ_lin, dJ_w[:, 3:]], axis=1)
     rows = list(TASKS[task])
     return J[rows], dJ[:, rows]
+
+
+def _has_mimic(model: pin.Model) -> bool:
+    return any(joint.shortname() == "JointModelMimic" for joint in model.joints)
+
+
+def _world_hessian(model: pin.Model, data: pin.Data, jid: int) -> np.ndarray:
+    """∂J/∂q_k (nv, 6, nv) of joint ``jid``'s WORLD Jacobian J, after computeJointJacobians.
+
+    Along the chain from the root to ``jid``, joint j adds T_j = J_j − J_parent(j) to J (its
+    motion axes S, in the columns of the joints that drive it: its own, or its leader's
+    scaled for a mimic joint). A motion along column k moves the axes of joint j by the Lie
+    bracket [J_j[:, k], ·] of the motion axis J_j[:, k] of everything up to and including j:
+    ∂T_j[:, c]/∂q_k = J_j[:, k] × T_j[:, c] (spatial cross product), which is Pinocchio's
+    kinematic Hessian (equal to it on models without mimic joints).
+    """
+    nv = model.nv
+    dJ = np.zeros((nv, 6, nv))
+    parent = np.zeros((6, nv))
+    for j in list(model.supports[jid])[1:]:
+        J_j = pin.getJointJacobian(model, data, j, pin.WORLD).reshape(6, nv)
+        T = J_j - parent
+        v_a, w_a = J_j[:3].T[:, None, :], J_j[3:].T[:, None, :]  # (k, 1, 3)
+        v_b, w_b = T[:3].T[None], T[3:].T[None]  # (1, c, 3)
+        # (v_a, ω_a) × (v_b, ω_b) = (ω_a × v_b + v_a × ω_b, ω_a × ω_b)
+        linear = np.cross(w_a, v_b) + np.cross(v_a, w_b)
+        angular = np.cross(w_a, w_b)
+        dJ += np.concatenate((linear, angular), axis=2).transpose(0, 2, 1)
+        parent = J_j
+    return dJ
 
 
 def manipulability_gradient(

@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from kinframe import KinframeError
+from kinframe import KinframeError, load_robot
 from kinframe.metrics import (
     Conditioning,
     JacobianError,
@@ -269,3 +269,124 @@ def test_bad_inputs_raise_clear_errors(planar_2r):
         joint_torques(np.eye(2), [1.0, 0.0, 0.0])
     with pytest.raises(KinframeError, match="unknown task"):
         conditioning(planar_2r, [0.1, 0.2], task="planer")
+
+
+# -- robots at the edges: one degree of freedom, mimic joints ----------------------------------
+
+
+def _fd_jacobian_derivatives(robot, q, frame, task, h=1e-6):
+    """∂J/∂q_k by central differences along each tangent direction (pin.integrate)."""
+    steps = h * np.eye(robot.nv)
+    return np.array(
+        [
+            (
+                robot.task_jacobian(pin.integrate(robot.model, q, dq), frame, task)
+                - robot.task_jacobian(pin.integrate(robot.model, q, -dq), frame, task)
+            )
+            / (2 * h)
+            for dq in steps
+        ]
+    )
+
+
+def test_one_dof_jacobian_derivatives_are_the_closed_form():
+    # l = 1 m about z: p = (cos θ, sin θ, 0), J_lin = (−sin θ, cos θ, 0), ∂J_lin/∂θ = −p, and
+    # ω = (0, 0, 1) is constant.
+    one_dof = load_robot("one_dof")
+    for theta in (0.0, 0.7, -2.1):
+        J, dJ = jacobian_derivatives(one_dof, [theta], None, "full")
+        c, s = math.cos(theta), math.sin(theta)
+        np.testing.assert_allclose(J, [[-s], [c], [0], [0], [0], [1]], atol=1e-15)
+        np.testing.assert_allclose(dJ, [[[-c], [-s], [0], [0], [0], [0]]], atol=1e-15)
+        assert manipulability_gradient(one_dof, [theta], None, "planar").tolist() == [0.0]
+
+
+@pytest.mark.parametrize(
+    ("name", "frame", "locked"),
+    [
+        ("tests/data/robotiq_2f85_like.urdf", "left_fingertip", None),
+        ("panda", "panda_rightfinger", ()),  # panda_finger_joint2 mimics joint1
+        ("panda", "panda_hand", ()),
+    ],
+)
+def test_jacobian_derivatives_with_mimic_joints_match_finite_differences(name, frame, locked):
+    # Pinocchio's kinematic Hessians refuse mimic joints.
+    robot = load_robot(name, locked_joints=locked)
+    assert any(j.kind == "mimic" for j in robot.joints)
+    rng = np.random.default_rng(8)
+    for _ in range(3):
+        q = robot.random_configuration(rng)
+        for task in ("full", "position"):
+            J, dJ = jacobian_derivatives(robot, q, frame, task)
+            np.testing.assert_allclose(J, robot.task_jacobian(q, frame, task), atol=1e-14)
+            np.testing.assert_allclose(
+                dJ, _fd_jacobian_derivatives(robot, q, frame, task), atol=1e-8
+            )
+        g = manipulability_gradient(robot, q, frame, "position")
+        assert g.shape == (robot.nv,) and np.all(np.isfinite(g))
+
+
+@pytest.mark.parametrize(
+    ("name", "floating_base"),
+    [("ur5", False), ("kinova", False), ("rhino_xr", False), ("solo12", True)],
+)
+def test_the_bracket_hessian_is_pinocchios_where_pinocchio_has_one(name, floating_base):
+    # The mimic-joint path of jacobian_derivatives, on models Pinocchio's Hessians take:
+    # revolute, continuous, prismatic joints and a free flyer.
+    from kinframe.metrics import _world_hessian
+
+    robot = load_robot(name, floating_base=floating_base)
+    model, data = robot.model, robot.model.createData()
+    jid = model.frames[robot.frame_id(None)].parentJoint
+    q = robot.random_configuration(3)
+    pin.computeJointJacobians(model, data, q)
+    pin.computeJointKinematicHessians(model, data)
+    H = pin.getJointKinematicHessian(model, data, jid, pin.WORLD)
+    nv = model.nv
+    expected = np.transpose(H.ravel(order="K").reshape(nv, nv, 6), (0, 2, 1))
+    np.testing.assert_allclose(_world_hessian(model, data, jid), expected, atol=1e-14)
+
+
+def _bundled_names():
+    from kinframe.registry import BUNDLED
+
+    return list(BUNDLED)
+
+
+@pytest.mark.parametrize("name", _bundled_names())
+def test_every_bundled_robot_runs_kinframe_metrics(capsys, name):
+    import json
+
+    from kinframe.cli import EXIT_ERROR, main
+
+    code = main(["metrics", name, "--json"])
+    out, err = capsys.readouterr()
+    robot = load_robot(name)
+    if robot.nv == 0:  # compound_frames: refused in one line
+        assert code == EXIT_ERROR and err.count("\n") == 1 and "no joints" in err
+        return
+    assert code == 0, err
+    data = json.loads(out)
+    held = load_robot(name, locked_joints=tuple(data["held"]))
+    J = held.task_jacobian(np.array(data["q"]), data["frame"], data["task"])
+    np.testing.assert_allclose(data["singular_values"], singular_values(J), atol=1e-12)
+    np.testing.assert_allclose(
+        data["manipulability_gradient"],
+        manipulability_gradient(held, np.array(data["q"]), data["frame"], data["task"]),
+        atol=1e-12,
+    )
+
+
+def test_kinframe_metrics_on_a_one_dof_robot_in_a_real_process():
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "kinframe.cli", "metrics", "one_dof", "--q", "0.5"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    # the planar task of a 1 m arm: J = (−sin θ, cos θ)ᵀ, σ = (1, 0)
+    assert "singular values σ      = [1.000000, 0.000000]" in proc.stdout

@@ -24,7 +24,10 @@ masks, the reach bound, workspaces) and is cached per (robot, frame) by
 
 * joint limits: a revolute angle that leaves its range is wrapped by 2π when that brings it
   back in, then everything is clipped into the limits, so a solution never violates a limit,
-  not even by round-off. A joint resting on a limit that the step would push further out
+  not even by round-off. The (cos θ, sin θ) pair of a continuous joint and the quaternion of
+  a floating base or a spherical joint are never clipped nor drawn entry by entry (their
+  Pinocchio "limits" bound the entries, not an angle): every start, step and solution keeps
+  them of unit length. A joint resting on a limit that the step would push further out
   (``"dls"``: its steepest-descent direction Jᵀe points out) is taken out of the step (its
   Jacobian column zeroed), so the other joints make up for it.
 * starts and restarts: an attempt that stalls (its error not halved over a few iterations)
@@ -44,7 +47,8 @@ masks, the reach bound, workspaces) and is cached per (robot, frame) by
   ``distinct_tol`` in some joint, until k are found (see also
   :func:`kinframe.ik.family.solution_family`, which spreads solutions over the self-motion).
 * held joints: ``locked_joints`` keeps some joints at their value in ``q0`` (their Jacobian
-  columns are zeroed), the other joints solve the goal.
+  columns are zeroed), the other joints solve the goal. Joints that cannot move the frame
+  (off its chain, and not the leader of a mimic joint on it) are always held.
 """
 
 from __future__ import annotations
@@ -111,6 +115,8 @@ _SEEDS = 256
 _SEED_RESTARTS = 3
 _SEED_ROTATION_WEIGHT = 0.1
 _SEED_LIBRARY_SEED = 0
+# Limits at least this far apart [rad or m] are no range (URDF writes "unbounded" as ±1.8e308).
+_UNBOUNDED_SPAN = 1e10
 # A batch hands its last goals over to the scalar loop when this few remain.
 _BATCH_TAIL = 8
 _LLT = eigenpy.LLT
@@ -268,8 +274,13 @@ class NumericSolver:
         # Per task size m (6 for poses, 3 for positions): I_m and a Cholesky workspace.
         self._eye: dict[int, np.ndarray] = {}
         self._llt: dict[int, eigenpy.LLT] = {}
-        self._lower = model.lowerPositionLimit.copy()
-        self._upper = model.upperPositionLimit.copy()
+        # The "limits" Pinocchio gives the entries of a continuous joint's (cos θ, sin θ) pair
+        # and of a quaternion (±1.01, ±1) are not angle limits: clipping those entries one by
+        # one would take q off its manifold. They are ±inf here, so they are never clipped
+        # and never drawn from a range (pin.integrate keeps them of unit length).
+        manifold = _manifold_mask(model)
+        self._lower = np.where(manifold, -np.inf, model.lowerPositionLimit)
+        self._upper = np.where(manifold, np.inf, model.upperPositionLimit)
         revolute = _revolute_mask(model)
         # Revolute angles that may come back into their range by a 2π turn.
         self._wrappable = revolute & np.isfinite(self._lower) & np.isfinite(self._upper)
@@ -291,16 +302,18 @@ class NumericSolver:
         self._reach = _reach_bound(model, self._fid)
         self._seeds: tuple[np.ndarray, ...] | None = None
         self._centre = self._middle()
-        bounded = (
-            np.isfinite(self._lower) & np.isfinite(self._upper) & (self._upper - self._lower < 1e10)
-        )
+        bounded = _bounded_mask(self._lower, self._upper)
         self._bounded = bounded
-        half = np.where(bounded, 0.5 * (self._upper - self._lower), 0.0)
+        half = np.zeros(model.nq)
+        half[bounded] = 0.5 * (self._upper[bounded] - self._lower[bounded])
         self._central_low = np.where(bounded, self._centre - _CENTRAL_FRACTION * half, 0.0)
         self._central_span = 2.0 * _CENTRAL_FRACTION * half
         # Joints that cannot move the frame (a gripper, another arm) are held at q0 by default,
         # so that a solution changes nothing the goal does not ask for.
         chain = set(model.supports[model.frames[self._fid].parentJoint])
+        # A mimic joint on the chain moves the frame through its leader (a gripper's other
+        # finger), wherever the leader sits in the tree.
+        chain |= {model.getJointId(j.leader) for j in robot.joints if j.leader and j.index in chain}
         self._off_chain = tuple(
             name
             for jid, (name, joint) in enumerate(
@@ -313,8 +326,22 @@ class NumericSolver:
             for name, joint in zip(list(model.names)[1:], list(model.joints)[1:], strict=True)
             if joint.nq == 1 and joint.nv == 1
         }
+        # The q entries of the other joints off the chain (a mobile base's continuous wheels):
+        # held too, so that a restart does not turn them to random angles. Their Jacobian
+        # columns are zero, so only their starting value needs holding.
+        self._off_chain_other_q = np.array(
+            [
+                i
+                for jid, joint in enumerate(list(model.joints)[1:], start=1)
+                if jid not in chain and not (joint.nq == 1 and joint.nv == 1)
+                for i in range(joint.idx_q, joint.idx_q + joint.nq)
+            ],
+            dtype=int,
+        )
         # The q indices of the joints off the frame's chain (held at the start's guess).
         self._off_chain_q, _ = self._held(self._off_chain) if self._off_chain else (_NONE, _NONE)
+        if self._off_chain_other_q.size:
+            self._off_chain_q = np.concatenate((self._off_chain_q, self._off_chain_other_q))
 
     # -- public ---------------------------------------------------------------------------------
     def solve(
@@ -369,6 +396,8 @@ class NumericSolver:
         use_seeds = not locked_joints
         locked_joints = tuple(locked_joints) + self._off_chain
         held_q, held_v = self._held(locked_joints) if locked_joints else (_NONE, _NONE)
+        if self._off_chain_other_q.size:
+            held_q = np.concatenate((held_q, self._off_chain_other_q))
 
         out_of_reach = self._out_of_reach(target.position, tol_position)
         if out_of_reach is not None:
@@ -698,6 +727,7 @@ class NumericSolver:
         pose = _target_rotation(target) is not None
         reference = pin.LOCAL if pose else pin.LOCAL_WORLD_ALIGNED
         J = pin.computeFrameJacobian(self._model, self._data, q, self._fid, reference)
+        J = J.reshape(6, self._nv)  # 6×1 comes back from eigenpy as a flat vector
         return J if pose else J[:3].copy()
 
     def joint_index(self, joint: str) -> tuple[int, int]:
@@ -759,7 +789,7 @@ class NumericSolver:
 
     def _middle(self) -> np.ndarray:
         lo, hi = self._lower, self._upper
-        finite = np.isfinite(lo) & np.isfinite(hi) & (hi - lo < 1e10)
+        finite = _bounded_mask(lo, hi)
         q = self.robot.neutral()
         q[finite] = 0.5 * (lo[finite] + hi[finite])
         return self._into_limits(pin.normalize(self._model, q))
@@ -770,6 +800,7 @@ class NumericSolver:
         if not (
             _finite_vector(q0)  # a float64 vector, no NaN, no ±inf
             and q0.shape == self._shape
+            and self._vector_space  # else unit pairs and quaternions need checking too
         ):
             q0 = self.robot.check_q(q0)
         return self._into_limits(q0.copy())
@@ -832,6 +863,9 @@ class NumericSolver:
         frame_jacobian = pin.getFrameJacobian
         tp2 = tol_position * tol_position
         held = held_v if held_v.size else None
+        # eigenpy hands back a 6×1 Jacobian (one degree of freedom) as a flat 6-vector: make
+        # it a column again, or J Jᵀ, Jᵀe and the SVD would all see a vector.
+        single = self._nv == 1
         if pose:
             log6, LOCAL = pin.log6, pin.LOCAL
             tr2 = tol_orientation * tol_orientation
@@ -849,6 +883,8 @@ class NumericSolver:
                 # neglected term is O(‖e‖²)) and every kept step still lowers the true ‖e‖;
                 # it saves the Jlog6 product in every iteration at no cost in iterations.
                 J = frame_jacobian(model, data, fid, LOCAL)
+                if single:
+                    J = J.reshape(6, 1)
                 if held is not None:
                     J[:, held] = 0.0
                 cost = float(e.dot(e))
@@ -867,7 +903,8 @@ class NumericSolver:
         def evaluate_position(q):
             joint_jacobians(model, data, q)
             e = p_target - frame_placement(model, data, fid).translation
-            J = frame_jacobian(model, data, fid, WORLD_ALIGNED)[:3]
+            J = frame_jacobian(model, data, fid, WORLD_ALIGNED)
+            J = J.reshape(6, 1)[:3] if single else J[:3]
             if held is not None:
                 J[:, held] = 0.0
             cost = float(e.dot(e))
@@ -1074,8 +1111,12 @@ class NumericSolver:
         if self._any_wrappable:
             wrap = outside & self._wrappable
             if _count(wrap):
-                wrapped = lo + np.mod(q - lo, _TWO_PI)
-                q = np.where(wrap & (wrapped <= hi), wrapped, q)
+                # Only at the wrappable entries: elsewhere a limit may be ±inf (q − lo = inf).
+                # q is one configuration or a batch of them (rows).
+                low = np.broadcast_to(lo, q.shape)[wrap]
+                wrapped = low + np.mod(q[wrap] - low, _TWO_PI)
+                q = q.copy()
+                q[wrap] = np.where(wrapped <= np.broadcast_to(hi, q.shape)[wrap], wrapped, q[wrap])
         return np.minimum(np.maximum(q, lo), hi)
 
     def _bounded_step(
@@ -1406,9 +1447,43 @@ def _revolute_mask(model: pin.Model) -> np.ndarray:
     return mask
 
 
+def _manifold_mask(model: pin.Model) -> np.ndarray:
+    """True at the ``q`` entries that are not coordinates: unit pairs and quaternions.
+
+    A continuous joint's (cos θ, sin θ), a planar joint's last two entries, the quaternion of a
+    floating base or of a spherical joint. Their position limits bound the entries, not an
+    angle, so they must be neither clipped nor sampled one by one.
+    """
+    mask = np.zeros(model.nq, dtype=bool)
+    for joint in list(model.joints)[1:]:
+        name, i, nq = joint.shortname(), joint.idx_q, joint.nq
+        if nq == joint.nv:
+            continue
+        if name.startswith(("JointModelRU", "JointModelRevoluteUnbounded")):
+            mask[i : i + nq] = True
+        elif name == "JointModelFreeFlyer":
+            mask[i + 3 : i + nq] = True
+        elif name == "JointModelPlanar":
+            mask[i + 2 : i + nq] = True
+        else:  # spherical, and any other joint whose q is not its coordinates
+            mask[i : i + nq] = True
+    return mask
+
+
+def _bounded_mask(lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """True where both limits are finite and less than _UNBOUNDED_SPAN apart (a real range).
+
+    Tested as upper < lower + span, never upper − lower: URDF's "unbounded" limits are
+    ±1.8e308, whose difference overflows.
+    """
+    return np.isfinite(lower) & np.isfinite(upper) & (upper < lower + _UNBOUNDED_SPAN)
+
+
 def _is_vector_space(model: pin.Model) -> bool:
     """True when every joint is a 1-DOF revolute or prismatic one (q + Δq integrates)."""
     for joint in list(model.joints)[1:]:
+        if joint.nq == 0 and joint.nv == 0:
+            continue  # a mimic joint: it has no entries of its own, its leader's q moves it
         name = joint.shortname()
         one_dof = joint.nq == 1 and joint.nv == 1
         if not one_dof or not name.startswith(("JointModelR", "JointModelP")):
