@@ -542,6 +542,14 @@ class RhinoArm:
                 f"cannot resume from {path}: its last session did not close cleanly after homing "
                 f"(the host cannot know where the arm is); home the arm instead"
             )
+        # One journal can hold sessions on several ports (the CLI's default journal takes the
+        # emulator's too): counts from another controller say nothing about this arm.
+        opened = [r for r in closes if r.kind == "open" and r.session == last.session]
+        if opened and opened[-1].get("port") != self.port:
+            raise RhinoError(
+                f"cannot resume from {path}: its last session drove {opened[-1].get('port')}, "
+                f"not {self.port}; home the arm instead"
+            )
         return {m: int(c) for m, c in last["counts"].items()}
 
 

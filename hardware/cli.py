@@ -1,9 +1,13 @@
-"""``kinframe rhino status | home | move | goto | grip | session | emulate``.
+"""``kinframe rhino status | home | move | goto | grip | session | emulate | replay``.
 
-Every command but ``emulate`` talks to a controller on ``--port PORT`` (any pyserial URL), or,
-with ``--emulate``, starts the emulator on a fresh pseudo-terminal and talks to it, so every
-command runs without the arm. Moves need a homed arm: ``move``, ``goto`` and ``grip`` home it
-first unless ``--resume`` continues from the journal of a cleanly closed session. Errors are
+Every command but ``emulate`` and ``replay`` talks to a controller on ``--port PORT`` (any
+pyserial URL), or, with ``--emulate``, starts the emulator on a fresh pseudo-terminal and talks
+to it, so every command runs without the arm. Moves need a homed arm: ``move``, ``goto`` and
+``grip`` home it first unless ``--resume`` continues from the journal of a cleanly closed
+session. The commands that home or move the arm append their session to a journal,
+``--journal PATH`` or :data:`~hardware.journal.DEFAULT_JOURNAL` (``rhino.jsonl`` in the current
+folder) by default, unless ``--no-journal``; ``replay`` turns its last session into a
+trajectory for ``kinframe view``. Errors are
 :class:`~kinframe.KinframeError` subclasses: kinframe's ``main`` prints them as one line and
 exits non-zero.
 """
@@ -21,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from hardware.exceptions import RhinoError
+from hardware.journal import DEFAULT_JOURNAL
 
 __all__ = ["register"]
 
@@ -40,7 +45,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = commands.add_parser(
         "status", parents=[common], help="switches, host-kept counts, joints and tool pose"
     )
-    p.set_defaults(handler=cmd_status)
+    # status moves nothing: it journals only when asked (or reads the default with --resume).
+    p.set_defaults(handler=cmd_status, journal_by_default=False)
 
     p = commands.add_parser("home", parents=[common], help="home every axis")
     p.set_defaults(handler=cmd_home)
@@ -95,8 +101,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         "replay",
         help="turn a session journal into a trajectory file for `kinframe view --trajectory`",
     )
-    p.add_argument("journal", type=Path, help="the session journal (JSON lines)")
+    p.add_argument(
+        "journal", type=Path, help=f"the session journal (JSON lines), e.g. {DEFAULT_JOURNAL}"
+    )
     p.add_argument("--out", type=Path, required=True, help="trajectory file to write (.npz)")
+    p.add_argument(
+        "--session",
+        default="last",
+        metavar="ID",
+        help="which session of the journal: 'last' (the last one that recorded a state; "
+        "default), 'all', or a session id",
+    )
     p.set_defaults(handler=cmd_replay)
 
 
@@ -111,12 +126,21 @@ def _common_parser() -> argparse.ArgumentParser:
     target.add_argument(
         "--emulate", action="store_true", help="start the emulator on a fresh pty and use it"
     )
-    where.add_argument("--journal", metavar="PATH", help="session journal (JSON lines, appended)")
+    where.add_argument(
+        "--journal",
+        metavar="PATH",
+        help=f"session journal (JSON lines, appended); default {DEFAULT_JOURNAL} in the current "
+        "folder for home, move, goto, grip and session (status: none)",
+    )
+    where.add_argument(
+        "--no-journal", action="store_true", help="keep no journal (not with --resume)"
+    )
     where.add_argument("--calibration", metavar="PATH", help="calibration file (JSON or TOML)")
     where.add_argument(
         "--resume",
         action="store_true",
-        help="continue from the last state in --journal (the arm must not have moved since)",
+        help=f"continue from the last state in --journal (default {DEFAULT_JOURNAL}; the arm "
+        "must not have moved since)",
     )
     where.add_argument("--json", action="store_true", help="print the final state as JSON")
     link = common.add_argument_group("link and motion settings")
@@ -157,6 +181,11 @@ def _open_arm(args: argparse.Namespace) -> Iterator:
         raise RhinoError("give the controller's port (--port /dev/ttyUSB0) or --emulate")
     if args.emulate and args.resume:
         raise RhinoError("--resume cannot be used with --emulate: a fresh emulator is not homed")
+    if args.no_journal and args.resume:
+        raise RhinoError("--resume continues from a journal: drop --no-journal")
+    if args.no_journal and args.journal is not None:
+        raise RhinoError("--journal PATH and --no-journal contradict each other: drop one")
+    journal = _journal_path(args)
     link = LinkSettings(
         baudrate=args.baud, timeout=args.read_timeout, retries=args.retries, echo=args.echo
     )
@@ -173,10 +202,12 @@ def _open_arm(args: argparse.Namespace) -> Iterator:
             port = emulator.port
         else:
             port = args.port
+        if journal is not None:
+            _note(args, f"journal: {journal} (appended)")
         with RhinoArm(
             port,
             calibration=args.calibration,
-            journal=args.journal,
+            journal=journal,
             link=link,
             motion=motion,
             resume=args.resume,
@@ -185,6 +216,17 @@ def _open_arm(args: argparse.Namespace) -> Iterator:
     finally:
         if emulator is not None:
             emulator.stop()
+
+
+def _journal_path(args: argparse.Namespace) -> str | None:
+    """``--journal``, else the default journal for commands that home or move, else None."""
+    if args.journal is not None:
+        return args.journal
+    if args.no_journal:
+        return None
+    if args.resume or getattr(args, "journal_by_default", True):
+        return DEFAULT_JOURNAL
+    return None
 
 
 def _note(args: argparse.Namespace, text: str) -> None:
@@ -317,12 +359,16 @@ def _prompt_lines() -> Iterator[str]:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
+    from hardware.calibration import JOINTS
     from hardware.journal import read_journal, state_trajectory
 
-    t, Q = state_trajectory(read_journal(args.journal))
+    session = None if args.session == "all" else args.session
+    t, Q = state_trajectory(read_journal(args.journal), session=session)
     out = args.out if args.out.suffix == ".npz" else args.out.with_suffix(".npz")
-    np.savez(out, t=t, q=Q)
-    print(f"{len(t)} states over {t[-1]:.2f} s written to {out}")
+    # The columns are named: `kinframe view` matches them to the joints it does not hold.
+    np.savez(out, t=t, q=Q, joint_names=np.array(JOINTS))
+    which = {None: "every session", "last": "the last session"}.get(session, f"session {session}")
+    print(f"{len(t)} states over {t[-1]:.2f} s ({which} of {args.journal}) written to {out}")
     print(f"play them back with: kinframe view rhino_xr --trajectory {out}")
     return 0
 

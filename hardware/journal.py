@@ -41,7 +41,21 @@ import numpy as np
 
 from hardware.exceptions import JournalError
 
-__all__ = ["Journal", "JournalRecord", "read_journal", "replay_counts", "sent_commands"]
+__all__ = [
+    "DEFAULT_JOURNAL",
+    "Journal",
+    "JournalRecord",
+    "read_journal",
+    "replay_counts",
+    "sent_commands",
+    "session_ids",
+    "state_trajectory",
+]
+
+#: Where ``kinframe rhino home|move|goto|grip|session`` append their journal unless given
+#: ``--journal PATH`` or ``--no-journal``: ``rhino.jsonl`` in the current folder. Each command
+#: is one session of that file, and ``kinframe rhino replay`` plays back the last one.
+DEFAULT_JOURNAL = "rhino.jsonl"
 
 
 def _json_default(obj: object) -> Any:
@@ -211,18 +225,40 @@ def replay_counts(records: Iterable[JournalRecord]) -> dict[str, int]:
     return counts
 
 
-def state_trajectory(records: Iterable[JournalRecord]) -> tuple[np.ndarray, np.ndarray]:
+def session_ids(records: Iterable[JournalRecord]) -> list[str]:
+    """The journal's session identifiers, in the order the sessions started."""
+    return list(dict.fromkeys(r.session for r in records))
+
+
+def state_trajectory(
+    records: Iterable[JournalRecord], session: str | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """The recorded motion: times [s from the first state] and configurations ``(N, nq)``.
 
-    Built from the journal's ``state`` records (one per state estimate of the session), in
+    Built from the journal's ``state`` records (one per state estimate of a session), in
     order; ``kinframe view rhino_xr --trajectory`` animates it in meshcat.
 
+    Args:
+        records: journal records.
+        session: keep only this session's states (an identifier of :func:`session_ids`, or
+            ``"last"`` for the last session that recorded a state: a session that could not
+            even open its port has none); ``None`` keeps every session.
+
     Raises:
-        JournalError: the journal holds no state estimate.
+        JournalError: the journal holds no state estimate, or no session ``session``.
     """
+    records = list(records)
     states = [r for r in records if r.kind == "state" and "q" in r.data]
     if not states:
         raise JournalError("the journal holds no state record: nothing to play back")
+    if session is not None:
+        wanted = states[-1].session if session == "last" else session
+        states = [r for r in states if r.session == wanted]
+        if not states:
+            known = ", ".join(session_ids(records))
+            raise JournalError(
+                f"the journal has no state of session {session!r} (sessions: {known})"
+            )
     t = np.array([r.t for r in states], dtype=float)
     Q = np.array([r.data["q"] for r in states], dtype=float)
     return t - t[0], Q

@@ -6,7 +6,6 @@ import json
 import os
 import select
 import subprocess
-import sys
 import tempfile
 import time
 from collections.abc import Sequence
@@ -14,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from hardware.exceptions import EmulatorError
+from kinframe._launch import python_module_command
 
 __all__ = ["EmulatorProcess"]
 
@@ -51,9 +51,9 @@ class EmulatorProcess:
 
     def start(self) -> EmulatorProcess:
         """Launch the emulator and wait for its pty path."""
-        command = [
-            sys.executable,
-            "-m",
+        # Not `python -m`: the current folder (a source checkout, say) must not shadow the
+        # installed hardware and kinframe packages.
+        command = python_module_command(
             "hardware.emulator",
             "--log",
             str(self.log_path),
@@ -62,7 +62,7 @@ class EmulatorProcess:
             "--parent",
             str(os.getpid()),
             *self.args,
-        ]
+        )
         self._proc = subprocess.Popen(
             command,
             stdout=subprocess.PIPE,

@@ -198,7 +198,6 @@ def cmd_view(args: argparse.Namespace) -> int:
         if viewer.server is None:
             print(f"scene sent to the meshcat server at {viewer.zmq_url}")
             return 0
-        print("serving; press Ctrl-C to stop", flush=True)
         if _serve(viewer.server):
             print("stopped", file=sys.stderr)
             return 0
@@ -229,8 +228,12 @@ def _serve(server) -> bool:
 
     # The server runs in its own session, so a terminal's signals never reach it: turn the
     # usual "stop" signals into the same clean exit as Ctrl-C, which stops the server.
-    previous = {sig: signal.signal(sig, interrupt) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    previous = {}
     try:
+        for sig in (signal.SIGTERM, signal.SIGHUP):
+            previous[sig] = signal.signal(sig, interrupt)
+        # Said only once Ctrl-C (and the signals above) end the serving cleanly.
+        print("serving; press Ctrl-C to stop", flush=True)
         while server.running:
             time.sleep(0.2)
         return False

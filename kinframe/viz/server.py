@@ -23,6 +23,7 @@ import time
 import weakref
 from collections.abc import Sequence
 
+from kinframe._launch import python_module_command
 from kinframe.viz.errors import PortInUseError, ServerStartError
 
 __all__ = ["MeshcatServer", "main"]
@@ -54,11 +55,14 @@ class MeshcatServer:
     def __init__(
         self, *, port: int | None = None, zmq_url: str | None = None, timeout: float = 15.0
     ) -> None:
-        args = [sys.executable, "-u", "-m", "kinframe.viz.server"]
+        options = []
         if port is not None:
-            args += ["--port", str(int(port))]
+            options += ["--port", str(int(port))]
         if zmq_url is not None:
-            args += ["--zmq-url", zmq_url]
+            options += ["--zmq-url", zmq_url]
+        # Not `python -m`: the current folder must not shadow the installed kinframe (a source
+        # checkout has no compiled module).
+        args = python_module_command("kinframe.viz.server", *options, unbuffered=True)
         # A new session puts the server in its own process group: Ctrl-C in a terminal does not
         # reach it (kinframe stops it cleanly instead), and stop() can kill the whole group.
         # stderr goes to a file, not a pipe: the server logs every browser connection there, and

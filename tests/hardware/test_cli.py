@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 import serial
 
-from hardware.journal import read_journal
+from hardware.journal import DEFAULT_JOURNAL, read_journal
 from kinframe.cli import main
 
 FAST = [
@@ -29,6 +29,12 @@ FAST = [
     "--read-timeout",
     "0.3",
 ]
+
+
+@pytest.fixture(autouse=True)
+def _in_a_fresh_folder(tmp_path, monkeypatch):
+    """Commands that home or move journal to rhino.jsonl in the current folder: not the repo's."""
+    monkeypatch.chdir(tmp_path)
 
 
 def _run(capsys, *argv: str) -> tuple[int, str, str]:
@@ -216,3 +222,67 @@ def test_rhino_emulate_serves_a_pty_until_interrupted(tmp_path):
     assert proc.returncode == 0
     assert not link.exists()  # the symlink is removed on exit
     assert [json.loads(x)["event"] for x in log.read_text().splitlines()][-1] == "link_closed"
+
+
+def test_home_journals_to_rhino_jsonl_by_default_and_replay_plays_it(capsys, tmp_path):
+    # The README's pair, run as written: `rhino home --emulate`, then `rhino replay rhino.jsonl`.
+    assert DEFAULT_JOURNAL == "rhino.jsonl"
+    code, out, err = _run(capsys, "home", *FAST)
+    assert code == 0, err
+    assert "journal: rhino.jsonl (appended)" in out
+    records = read_journal(tmp_path / "rhino.jsonl")
+    assert [r["motor"] for r in records if r.kind == "home"] == list("EDBCFA")
+    assert records[-1].kind == "close" and records[-1]["clean"] is True
+
+    # A second command appends its own session; replay plays back the last one.
+    code, out, err = _run(capsys, "move", "0.3", "-0.5", "0.8", "0.4", "0", *FAST)
+    assert code == 0, err
+    assert len({r.session for r in read_journal(tmp_path / "rhino.jsonl")}) == 2
+    code, out, err = _run(capsys, "replay", "rhino.jsonl", "--out", "motion.npz")
+    assert code == 0, err
+    assert "(the last session of rhino.jsonl) written to motion.npz" in out
+    with np.load(tmp_path / "motion.npz") as motion:
+        t, q, names = motion["t"], motion["q"], motion["joint_names"].tolist()
+    assert names == ["waist", "shoulder", "elbow", "wrist_pitch", "wrist_roll", "gripper"]
+    assert t[0] == 0.0 and np.all(np.diff(t) >= 0)
+    assert q.shape[1] == 6
+    np.testing.assert_array_equal(q[0], [0.0, 0.0, 0.0, 0.0, 0.0, 0.004])  # from power-up
+    resolution = 0.5 / (np.array([4.4, 8.7, 8.7, 8.7, 3.2]) * 180 / np.pi)
+    assert np.all(np.abs(q[-1, :5] - [0.3, -0.5, 0.8, 0.4, 0.0]) <= resolution + 1e-12)
+
+
+def test_status_keeps_no_journal_unless_asked_and_no_journal_keeps_none(capsys, tmp_path):
+    code, out, err = _run(capsys, "status", *FAST)
+    assert code == 0, err
+    code, out, err = _run(capsys, "home", *FAST, "--no-journal")
+    assert code == 0, err
+    assert "journal:" not in out
+    assert list(tmp_path.iterdir()) == []
+    code, _out, err = _run(capsys, "home", "--port", "/dev/null", "--no-journal", "--resume")
+    assert (code, err) == (
+        2,
+        "kinframe: error: --resume continues from a journal: drop --no-journal\n",
+    )
+    code, _out, err = _run(capsys, "home", *FAST, "--no-journal", "--journal", "j.jsonl")
+    assert code == 2
+    assert err == (
+        "kinframe: error: --journal PATH and --no-journal contradict each other: drop one\n"
+    )
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_resume_refuses_the_journal_of_another_port(capsys, tmp_path, emulator):
+    # `home --emulate` leaves a clean, homed session of the emulator's pty in rhino.jsonl;
+    # resuming on another controller from it would trust counts of a different arm.
+    other = emulator()  # started first: it holds its pty, so the two paths differ
+    code, _out, err = _run(capsys, "home", *FAST)
+    assert code == 0, err
+    emulated = next(r["port"] for r in read_journal(tmp_path / "rhino.jsonl") if r.kind == "open")
+    assert emulated != other.port
+    code, _out, err = _run(capsys, "status", "--port", other.port, "--resume")
+    assert code == 2
+    assert err == (
+        f"kinframe: error: cannot resume from rhino.jsonl: its last session drove {emulated}, "
+        f"not {other.port}; home the arm instead\n"
+    )
+    assert other.commands() == []  # refused before the port was opened

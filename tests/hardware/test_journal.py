@@ -13,6 +13,7 @@ from hardware.journal import (
     read_journal,
     replay_counts,
     sent_commands,
+    session_ids,
     state_trajectory,
 )
 from kinframe.cli import EXIT_ERROR, main
@@ -113,3 +114,41 @@ def test_a_journal_without_states_has_nothing_to_play_back(tmp_path, capsys):
         state_trajectory(read_journal(path))
     assert main(["rhino", "replay", str(path), "--out", str(tmp_path / "m.npz")]) == EXIT_ERROR
     assert "no state record" in capsys.readouterr().err
+
+
+def test_replay_plays_back_the_last_session_that_moved_unless_asked(tmp_path, capsys):
+    # One journal, three sessions appended (the CLI's default journal collects every command):
+    # two that recorded states, then one that could not open its port (no state at all).
+    path = tmp_path / "rhino.jsonl"
+    first = [[0.0] * 6, [0.3, -0.4, 0.6, 0.2, 0.0, 0.004]]
+    second = [[0.1, 0.2, -0.3, 0.4, 0.5, 0.0], [0.2, 0.2, -0.3, 0.4, 0.5, 0.0]]
+    for session, poses in (("s1", first), ("s2", second)):
+        with Journal(path, session=session) as journal:
+            journal.record("open", port="/dev/pts/1")
+            for q in poses:
+                journal.record("state", q=q, counts={"F": 0})
+    with Journal(path, session="s3") as journal:
+        journal.record("open", port="/dev/ttyUSB0")
+        journal.record("error", operation="open", type="RhinoLinkError", message="no port")
+    records = read_journal(path)
+    assert session_ids(records) == ["s1", "s2", "s3"]
+
+    _t, Q = state_trajectory(records, session="last")
+    np.testing.assert_array_equal(Q, second)
+    np.testing.assert_array_equal(state_trajectory(records, session="s1")[1], first)
+    np.testing.assert_array_equal(state_trajectory(records)[1], first + second)
+    with pytest.raises(JournalError, match="no state of session 's3' \\(sessions: s1, s2, s3\\)"):
+        state_trajectory(records, session="s3")
+
+    out = tmp_path / "motion.npz"
+    assert main(["rhino", "replay", str(path), "--out", str(out)]) == 0
+    assert "2 states over" in capsys.readouterr().out
+    with np.load(out) as data:
+        np.testing.assert_array_equal(data["q"], second)
+    assert main(["rhino", "replay", str(path), "--out", str(out), "--session", "all"]) == 0
+    assert "4 states over" in capsys.readouterr().out
+    assert main(["rhino", "replay", str(path), "--out", str(out), "--session", "nope"]) == 2
+    err = capsys.readouterr().err
+    assert err == (
+        "kinframe: error: the journal has no state of session 'nope' (sessions: s1, s2, s3)\n"
+    )
