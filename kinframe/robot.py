@@ -233,10 +233,22 @@ class Robot:
         ids = [self.model.getJointId(j) for j in names]
         q_ref = self.neutral() if q_reference is None else self.check_q(q_reference)
         visual = self._visual_model
+        model = None
         if visual is not None:
-            model, (visual,) = pin.buildReducedModel(self.model, [visual], ids, q_ref)
-        else:
-            model = pin.buildReducedModel(self.model, ids, q_ref)
+            try:
+                model, (visual,) = pin.buildReducedModel(self.model, [visual], ids, q_ref)
+            except ValueError:
+                # Pinocchio cannot reduce geometry whose link shares its name with a joint
+                # (so100's "gripper"): the reduced robot loads its visuals from the URDF.
+                visual = None
+        if model is None:
+            try:
+                model = pin.buildReducedModel(self.model, ids, q_ref)
+            except ValueError as exc:
+                raise ConfigurationError(
+                    f"{self.name}: cannot hold {', '.join(names)}: Pinocchio cannot reduce this "
+                    f"model ({str(exc).strip()}); leave the joints free"
+                ) from None
         robot = Robot(
             model,
             spec=self.spec,

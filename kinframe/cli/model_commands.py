@@ -188,7 +188,16 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
     given = {name: value for name, value in locks.items() if value is not None}
     values = robot.values_from_mapping(given)
     _warn_outside_limits(robot, values, "--lock", only=given)
-    reduced = robot.locked(list(locks), robot.q_from_values(values))
+    try:
+        reduced = robot.locked(list(locks), robot.q_from_values(values))
+    except ConfigurationError as exc:
+        if not args.held_by_default:
+            raise
+        # The default hold is a convenience: where Pinocchio cannot reduce the model, the
+        # fingers stay free joint values, and the user is told.
+        print(f"kinframe: note: the gripper fingers stay free: {exc}", file=sys.stderr)
+        args.held = {}
+        return robot
     # Only the joints held here (and their mimics): the loader's own holds stay separate.
     args.held = _held_values(robot, values, reduced.held_joints[len(robot.held_joints) :])
     return reduced
