@@ -207,3 +207,18 @@ def _page_status(out: str) -> int:
             return page.status
     except OSError:
         return 0
+
+
+def test_the_python_api_example_runs_as_written(tmp_path, monkeypatch):
+    """The README's Python block, executed as a user pastes it (from another folder)."""
+    text = (ROOT / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, re.S)
+    assert blocks, "README.md has no python block"
+    monkeypatch.chdir(tmp_path)
+    for block in blocks:
+        namespace: dict = {}
+        exec(compile(block, "README.md", "exec"), namespace)
+    solo = namespace["solo"]
+    assert solo.value_names[:6] == [
+        f"root_joint.{s}" for s in ("x", "y", "z", "roll", "pitch", "yaw")
+    ]
