@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import functools
 import importlib.util
+import json
 import sys
 from pathlib import Path
 
@@ -182,3 +183,32 @@ def test_ik_to_fk_generated_targets_passes_an_independent_fk_check(case):
             if full_pose:
                 error = pin.log3(reached.rotation.T @ T[:3, :3])
                 assert np.linalg.norm(error) < 1e-4
+
+
+def _cli_json(capsys, *argv: str) -> tuple[int, dict]:
+    from kinframe.cli import main
+
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err
+    return code, (json.loads(out) if out.strip().startswith("{") else {})
+
+
+@pytest.mark.parametrize("case", CORPUS, ids=IDS)
+def test_cli_json_joint_vectors_match_joint_names(case, capsys):
+    robot = _robot(case)
+    extra = ["--floating-base"] if case.floating_base else []
+    code, fk = _cli_json(capsys, "fk", case.name, "--json", *extra)
+    assert code == 0
+    names = fk["joint_names"]
+    assert len(fk["q"]) == len(names) and fk["frame"] == robot.default_frame
+    code, jac = _cli_json(capsys, "jacobian", case.name, "--json", *extra)
+    assert code == 0 and jac["joint_names"] == names
+    assert len(jac["columns"]) == len(jac["jacobian"][0]) == len(names)
+    if _chain_dof(robot, robot.default_frame) == 0:
+        return
+    target = [f"{v:.9f}" for v in fk["position"]]
+    code, ik = _cli_json(capsys, "ik", case.name, "--target", *target, "--all", "--json", *extra)
+    assert code == 0, ik.get("reason")
+    assert ik["joint_names"] == names and ik["solutions"]
+    assert all(len(q) == len(names) for q in ik["solutions"])
