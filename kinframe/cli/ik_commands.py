@@ -17,7 +17,7 @@ from kinframe.cli._format import (
     parse_numbers,
     print_json,
 )
-from kinframe.cli.model_commands import (
+from kinframe.cli.robot_options import (
     add_model_options,
     add_robot_arguments,
     base_moved,

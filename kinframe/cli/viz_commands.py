@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from kinframe.cli._format import parse_numbers
-from kinframe.cli.model_commands import (
+from kinframe.cli.robot_options import (
     add_robot_arguments,
     held_line,
     joint_values_from_args,

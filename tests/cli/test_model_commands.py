@@ -299,7 +299,7 @@ def test_gripper_fingers_are_held_by_default_and_lock_sets_them(capsys):
 
 def test_package_dir_reaches_the_model(tmp_path):
     from kinframe.cli import build_parser
-    from kinframe.cli.model_commands import robot_from_args
+    from kinframe.cli.robot_options import robot_from_args
 
     args = build_parser().parse_args(
         ["fk", "planar_2r", "--package-dir", str(tmp_path), "--package-dir", "/opt"]
