@@ -44,7 +44,9 @@ def main(argv: list[str] | None = None) -> None:
     finger = kinframe.load_robot("utah_mit_finger")
 
     # -- Figure 3.1: the chapter's model (joint limits ignored) -----------------------------------
-    field = build_manipulability_model(finger, cell_size=0.002, n_samples=SAMPLES, seed=0)
+    field = build_manipulability_model(
+        finger, cell_size=0.002, n_samples=SAMPLES, seed=0, respect_limits=False
+    )
     centre, p_best, q_best = field.best()
     print(
         f"Figure 3.1 model: {field.shape[0]}×{field.shape[1]} cells of 2 mm, "

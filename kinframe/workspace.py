@@ -29,11 +29,19 @@ first joint, which is the centre of a cell.
 
 from __future__ import annotations
 
+import asyncio
 import math
 import multiprocessing
 import os
+import socket
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import (
+    FIRST_COMPLETED,
+    Future,
+    ProcessPoolExecutor,
+    ThreadPoolExecutor,
+    wait,
+)
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -48,9 +56,11 @@ from kinframe.robot import Robot
 __all__ = [
     "DEFAULT_CHUNK",
     "INFINITE_SOLUTIONS",
+    "SCHEDULER_CONNECT_TIMEOUT",
     "DextrousMap",
     "PlanarKinematics",
     "PlanarWorkspace",
+    "SchedulerConnectionError",
     "SolutionCountMap",
     "VoxelGrid",
     "WorkspaceError",
@@ -83,6 +93,22 @@ DEFAULT_CHUNK = 1 << 16
 
 class WorkspaceError(KinframeError):
     """Invalid workspace request (sample count, cell size, robot structure …)."""
+
+
+class SchedulerConnectionError(WorkspaceError):
+    """No Dask scheduler answers at the given address.
+
+    Attributes:
+        address: the scheduler address, as given.
+    """
+
+    def __init__(self, address: str, problem: str):
+        self.address = address
+        super().__init__(f"cannot connect to the Dask scheduler at {address}: {problem}")
+
+
+#: Seconds to wait for a Dask scheduler to answer before giving up.
+SCHEDULER_CONNECT_TIMEOUT = 5.0
 
 
 # -- closed-form planar kinematics on arrays ------------------------------------------------------
@@ -359,12 +385,19 @@ def map_chunks(
             ``function`` by name.
         progress: show a tqdm progress bar (the ``plot`` extra).
         description: the progress bar's label.
+
+    Raises:
+        SchedulerConnectionError: no scheduler answers at the address within
+            :data:`SCHEDULER_CONNECT_TIMEOUT` (nothing listens there: at once).
     """
     jobs = list(jobs)
-    bar = _progress_bar(len(jobs), description) if progress else None
+    # Connect before the progress bar starts, so an unreachable cluster fails in one line.
+    client, own = _dask_client(scheduler) if scheduler is not None else (None, False)
+    bar = None
     try:
-        if scheduler is not None:
-            runner = _run_dask(function, context, jobs, scheduler)
+        bar = _progress_bar(len(jobs), description) if progress else None
+        if client is not None:
+            runner = _run_dask(function, context, jobs, client)
         else:
             n = _cpu_count() if workers in (0, -1) else (workers or 1)
             if n < 1:
@@ -380,6 +413,8 @@ def map_chunks(
     finally:
         if bar is not None:
             bar.close()
+        if own:
+            client.close()
 
 
 def _progress_bar(total: int, description: str):
@@ -413,18 +448,101 @@ def _run_pool(function, context, jobs, n_workers) -> Iterator[tuple[int, Any]]:
                     pending[pool.submit(_call_in_worker, function, nxt[1])] = nxt[0]
 
 
-def _run_dask(function, context, jobs, scheduler) -> Iterator[tuple[int, Any]]:
+def _dask_client(scheduler: Any) -> tuple[Any, bool]:
+    """The Dask client of ``scheduler`` and whether this call opened it (and must close it)."""
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError:
         raise MissingExtraError("dask.distributed", "distributed") from None
-    own = isinstance(scheduler, str)
-    client = Client(scheduler) if own else scheduler
-    if not isinstance(client, Client):
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    if not isinstance(scheduler, str):
         raise WorkspaceError(
             f"scheduler must be a distributed.Client or an address such as 'tcp://host:8786', "
             f"got {type(scheduler).__name__}"
         )
+    _check_scheduler(scheduler)
+    try:
+        client = Client(scheduler, timeout=SCHEDULER_CONNECT_TIMEOUT, set_as_default=False)
+    except OSError:
+        raise SchedulerConnectionError(
+            scheduler,
+            f"no answer within {SCHEDULER_CONNECT_TIMEOUT:g} s: check that `dask scheduler` "
+            "runs there and listens on that port",
+        ) from None
+    return client, True
+
+
+def _check_scheduler(address: str) -> None:
+    """Fail fast, in one line, unless a Dask scheduler answers at ``address``.
+
+    ``distributed.Client`` retries a refused connection until its timeout, and waits for ever on
+    a port that accepts TCP but never speaks the Dask protocol (another service), so a bounded
+    probe runs first: a TCP connection (tcp:// addresses), then the scheduler's ``identity``
+    call under :data:`SCHEDULER_CONNECT_TIMEOUT`.
+    """
+    from distributed.comm import parse_address, parse_host_port
+
+    try:
+        scheme, location = parse_address(address)
+        host, port = parse_host_port(location) if scheme == "tcp" else (None, None)
+    except ValueError as exc:
+        raise SchedulerConnectionError(
+            address, f"not a scheduler address ({exc}); give one such as tcp://host:8786"
+        ) from None
+    if host is not None:
+        try:
+            with socket.create_connection((host, port), timeout=SCHEDULER_CONNECT_TIMEOUT):
+                pass
+        except OSError as exc:
+            why = (
+                f"no answer within {SCHEDULER_CONNECT_TIMEOUT:g} s"
+                if isinstance(exc, TimeoutError)
+                else (exc.strerror or str(exc) or type(exc).__name__).lower()
+            )
+            raise SchedulerConnectionError(
+                address, f"{why}: check that `dask scheduler` runs there"
+            ) from None
+    try:
+        # In a thread of its own: the caller may already run an event loop (a notebook).
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            identity = pool.submit(asyncio.run, _scheduler_identity(address)).result()
+    except ValueError as exc:  # an unknown transport, a malformed address
+        raise SchedulerConnectionError(
+            address, f"not a scheduler address ({exc}); give one such as tcp://host:8786"
+        ) from None
+    except Exception as exc:
+        # Whatever the probe meets means "no scheduler here": a silent port times out, another
+        # service's bytes can fail anywhere in the Dask protocol (even as a MemoryError, when
+        # read as a frame length).
+        detail = (
+            f"no answer from a Dask scheduler within {SCHEDULER_CONNECT_TIMEOUT:g} s"
+            if isinstance(exc, TimeoutError)
+            else f"the server there does not speak the Dask protocol ({type(exc).__name__})"
+        )
+        raise SchedulerConnectionError(
+            address, f"{detail}: check that `dask scheduler` runs there and listens on that port"
+        ) from None
+    kind = identity.get("type") if isinstance(identity, dict) else None
+    if kind != "Scheduler":
+        raise SchedulerConnectionError(
+            address, f"a Dask {kind or 'server'} answers there, not a scheduler"
+        )
+
+
+async def _scheduler_identity(address: str) -> Any:
+    from distributed.core import rpc
+
+    remote = rpc(address, timeout=SCHEDULER_CONNECT_TIMEOUT)
+    try:
+        return await asyncio.wait_for(remote.identity(), SCHEDULER_CONNECT_TIMEOUT)
+    finally:
+        await remote.close_rpc()
+
+
+def _run_dask(function, context, jobs, client) -> Iterator[tuple[int, Any]]:
+    from distributed import as_completed
+
     shared = None
     try:
         # A unique key (hash=False): two runs with equal contexts must not share, and release,
@@ -440,7 +558,7 @@ def _run_dask(function, context, jobs, scheduler) -> Iterator[tuple[int, Any]]:
             return future
 
         first = [submit(i, job) for i, job in _take(queue, 2 * n_workers)]
-        stream = as_completed(first)
+        stream = as_completed(first, loop=client.loop)  # this client, not a default one
         for future in stream:
             index = index_of.pop(future.key)
             result = future.result()
@@ -452,8 +570,6 @@ def _run_dask(function, context, jobs, scheduler) -> Iterator[tuple[int, Any]]:
     finally:
         if shared is not None:
             shared.release()
-        if own:
-            client.close()
 
 
 def _take(iterator: Iterator, n: int) -> list:

@@ -1,7 +1,10 @@
 """The maximum-manipulability off-line IK model (section 3.6.3, Figure 3.1): building by
-streamed chunks, the per-cell best, files, run-time queries, refinement and Dask."""
+streamed chunks, the per-cell best, joint limits, files, run-time queries, refinement to the
+constrained optimum, and Dask (including an unreachable scheduler)."""
 
 from __future__ import annotations
+
+import socket
 
 import numpy as np
 import pytest
@@ -9,7 +12,7 @@ import pytest
 from kinframe import load_robot
 from kinframe.exceptions import UnreachableTargetError
 from kinframe.ik.analytic.base import NoClosedFormError
-from kinframe.metrics import manipulability
+from kinframe.metrics import manipulability, manipulability_gradient
 from kinframe.offline import (
     FORMAT_VERSION,
     ManipulabilityModel,
@@ -17,7 +20,8 @@ from kinframe.offline import (
     build_manipulability_model,
     load_model,
 )
-from kinframe.workspace import chunk_rng, chunk_sizes, planar_kinematics
+from kinframe.redundancy import null_space
+from kinframe.workspace import SchedulerConnectionError, chunk_rng, chunk_sizes, planar_kinematics
 
 N_SAMPLES, CHUNK, CELL, SEED = 120_000, 16_384, 0.004, 11
 
@@ -29,8 +33,14 @@ def finger():
 
 @pytest.fixture(scope="module")
 def model(finger):
+    """The chapter's Figure 3.1 model: joint limits ignored."""
     return build_manipulability_model(
-        finger, cell_size=CELL, n_samples=N_SAMPLES, seed=SEED, chunk_size=CHUNK
+        finger,
+        cell_size=CELL,
+        n_samples=N_SAMPLES,
+        seed=SEED,
+        chunk_size=CHUNK,
+        respect_limits=False,
     )
 
 
@@ -96,13 +106,15 @@ def test_query_outside_the_workspace_raises(model):
         model.query_many(np.zeros(3))
 
 
-def test_save_and_load_round_trip(model, tmp_path):
+def test_save_and_load_round_trip(finger, model, tmp_path):
     path = model.save(tmp_path / "finger")
     assert path.suffix == ".npz"
     loaded = load_model(path)
     for name in ("robot", "frame", "joint_names", "cell_size", "height", "n_samples", "seed"):
         assert getattr(loaded, name) == getattr(model, name)
     assert loaded.respect_limits is False
+    np.testing.assert_array_equal(loaded.lower, finger.lower)
+    np.testing.assert_array_equal(loaded.upper, finger.upper)
     np.testing.assert_array_equal(loaded.origin, model.origin)
     np.testing.assert_array_equal(loaded.q, model.q)
     np.testing.assert_array_equal(loaded.manipulability, model.manipulability)
@@ -149,7 +161,9 @@ def test_refinement_puts_the_fingertip_exactly_at_the_query(finger):
 
 def test_refinement_of_a_model_built_without_limits_lands_within_them(finger):
     # The chapter's Figure 3.1 ignores joint limits; the refined answer must still respect them.
-    free = build_manipulability_model(finger, cell_size=CELL, n_samples=60_000, seed=3)
+    free = build_manipulability_model(
+        finger, cell_size=CELL, n_samples=60_000, seed=3, respect_limits=False
+    )
     assert not free.respect_limits
     for x, y in ((0.05, 0.05), (0.07, 0.02), (0.02, 0.08)):
         result = free.refine(finger, x, y)
@@ -170,8 +184,15 @@ def test_building_needs_a_planar_robot(ur5):
 
 def test_process_pool_and_dask_give_the_same_model(finger, model):
     distributed = pytest.importorskip("distributed")
+    chapter = {"respect_limits": False}
     pool = build_manipulability_model(
-        finger, cell_size=CELL, n_samples=N_SAMPLES, seed=SEED, chunk_size=CHUNK, workers=2
+        finger,
+        cell_size=CELL,
+        n_samples=N_SAMPLES,
+        seed=SEED,
+        chunk_size=CHUNK,
+        workers=2,
+        **chapter,
     )
     np.testing.assert_array_equal(pool.q, model.q)
     with (
@@ -187,6 +208,7 @@ def test_process_pool_and_dask_give_the_same_model(finger, model):
             seed=SEED,
             chunk_size=CHUNK,
             scheduler=client,
+            **chapter,
         )
         by_address = build_manipulability_model(
             finger,
@@ -202,3 +224,168 @@ def test_process_pool_and_dask_give_the_same_model(finger, model):
         finger, cell_size=CELL, n_samples=40_000, seed=SEED, chunk_size=CHUNK
     )
     np.testing.assert_array_equal(by_address.q, local_small.q)
+
+
+# -- joint limits -------------------------------------------------------------------------------
+#: Targets where the finger's best configuration within its limits holds θ1 at its lower limit.
+AT_THE_LIMIT = ((0.06, 0.03), (0.08, 0.0))
+
+
+@pytest.fixture(scope="module")
+def limited(finger):
+    """A model built with the defaults: within the joint limits."""
+    return build_manipulability_model(finger, cell_size=0.002, n_samples=200_000, seed=5)
+
+
+def finger_self_motion(finger, x, y, theta1):
+    """Configurations putting the fingertip at (x, y), one or two (elbow branches) per θ1:
+    the closed-form 2R solution of joints 2 and 3 with joint 1 given, checked by Pinocchio FK."""
+    l1, l2, l3 = 0.043, 0.033, 0.026  # urdf/utah_mit_finger.urdf
+    out = []
+    for a in np.atleast_1d(theta1):
+        r = np.array([x, y]) - l1 * np.array([np.cos(a), np.sin(a)])
+        c3 = (r @ r - l2**2 - l3**2) / (2 * l2 * l3)
+        if abs(c3) > 1:
+            continue
+        for s3 in (np.sqrt(1 - c3**2), -np.sqrt(1 - c3**2)):
+            t3 = np.arctan2(s3, c3)
+            t2 = np.arctan2(r[1], r[0]) - a - np.arctan2(l3 * s3, l2 + l3 * c3)
+            out.append(np.array([a, (t2 + np.pi) % (2 * np.pi) - np.pi, t3]))
+    Q = np.array(out)
+    for q in Q[:: max(1, len(Q) // 20)]:
+        np.testing.assert_allclose(finger.fk(q)[:2, 3], [x, y], atol=1e-12)
+    return Q
+
+
+def p_of(finger, q):
+    return manipulability(finger.task_jacobian(q, None, "planar"))
+
+
+def self_motion_slope(finger, q):
+    """(n, dp/ds): the unit self-motion direction at q and the derivative of p along it."""
+    n = null_space(finger.task_jacobian(q, None, "planar"))[:, 0]
+    g = manipulability_gradient(finger, q, None, "planar")
+    return n, float(n @ g), float(np.linalg.norm(g))
+
+
+def test_models_respect_the_joint_limits_by_default(finger, limited, model):
+    assert limited.respect_limits
+    stored = limited.q[limited.covered]
+    assert np.all(stored >= finger.lower) and np.all(stored <= finger.upper)
+    # The chapter's model (limits ignored) answers outside them, and says which joint and why.
+    chapter = model.q[model.covered]
+    outside = np.any((chapter < finger.lower) | (chapter > finger.upper), axis=1)
+    assert outside.mean() > 0.5
+    q = chapter[np.flatnonzero(outside)[0]]
+    violations = model.limit_violations(q)
+    assert not model.within_limits(q)
+    outside_names = [
+        name
+        for name, v, lo, hi in zip(model.joint_names, q, finger.lower, finger.upper, strict=True)
+        if not lo <= v <= hi
+    ]
+    assert [v.split("=")[0] for v in violations] == outside_names
+    assert "not in [" in violations[0]
+    assert limited.limit_violations(stored[0]) == []
+
+
+@pytest.mark.parametrize("target", AT_THE_LIMIT)
+def test_refinement_reaches_the_optimum_within_the_limits(finger, limited, target, rng):
+    x, y = target
+    result = limited.refine(finger, x, y)
+    assert result.success, result.reason
+    q = result.q
+    assert finger.within_limits(q, tol=0.0)
+    np.testing.assert_allclose(finger.fk(q)[:2, 3], [x, y], atol=1e-9)
+    assert result.position_error < 1e-9
+    # KKT of max p on the self-motion within the box: p still grows along the self-motion, but
+    # only by moving θ1 below its lower limit, where the answer holds it exactly.
+    n, slope, gnorm = self_motion_slope(finger, q)
+    ascent = np.sign(slope) * n
+    assert abs(slope) > 1e-3 * gnorm
+    assert ascent[0] < 0 and q[0] == finger.lower[0]
+    assert result.optimal and result.at_limits == ("finger_joint1 (lower)",)
+    assert result.manipulability == pytest.approx(p_of(finger, q), rel=1e-12)
+
+    # No configuration of the self-motion within the limits is more manipulable.
+    def inside(theta1):
+        on_curve = finger_self_motion(finger, x, y, theta1)
+        return on_curve[[finger.within_limits(c) for c in on_curve]]
+
+    # θ1 over its range, then densely over the arc of the self-motion that the limits allow.
+    first = inside(rng.uniform(finger.lower[0], finger.upper[0], 20_000))
+    lo, hi = first[:, 0].min() - 0.01, first[:, 0].max() + 0.01
+    inside = np.concatenate([first, inside(rng.uniform(lo, hi, 5000))])
+    assert len(inside) > 1000
+    assert result.manipulability >= max(p_of(finger, c) for c in inside)
+    # The chapter's limit-free value at the point: the best of the whole self-motion, more than
+    # the limits allow here, and itself a stationary point of p.
+    free = finger_self_motion(finger, x, y, rng.uniform(-np.pi, np.pi, 3000))
+    p_free = result.limit_free_manipulability
+    assert p_free >= max(p_of(finger, c) for c in free) * (1 - 1e-12)
+    assert p_free > 1.02 * result.manipulability
+    assert result.shortfall == pytest.approx(1 - result.manipulability / p_free)
+    np.testing.assert_allclose(finger.fk(result.limit_free_q)[:2, 3], [x, y], atol=1e-9)
+    assert not finger.within_limits(result.limit_free_q)
+    _, free_slope, free_gnorm = self_motion_slope(finger, result.limit_free_q)
+    assert abs(free_slope) < 1e-6 * free_gnorm
+
+
+def test_refinement_inside_the_limits_is_a_stationary_point(finger, limited):
+    result = limited.refine(finger, 0.05, 0.06)
+    assert result.success, result.reason
+    q = result.q
+    assert np.all(q > finger.lower + 1e-3) and np.all(q < finger.upper - 1e-3)
+    _, slope, gnorm = self_motion_slope(finger, q)
+    assert abs(slope) < 1e-6 * gnorm
+    assert result.optimal and result.at_limits == ()
+    # Here a limit-free optimum is within the limits too (the other is its mirror image): the
+    # limits cost nothing, and the one named is the one within them.
+    assert result.manipulability == pytest.approx(result.limit_free_manipulability, rel=1e-9)
+    assert finger.within_limits(result.limit_free_q)
+
+
+def test_refinement_outside_the_limits_workspace_is_unreachable(finger, model):
+    # (0, −0.07) is in the chapter's model, but θ1 ≥ −0.35 keeps the fingertip from it.
+    assert model.contains(np.array([[0.0, -0.07]]))[0]
+    result = model.refine(finger, 0.0, -0.07)
+    assert not result.success and not result.reachable
+    assert "within the joint limits" in result.reason
+    with pytest.raises(UnreachableTargetError, match="joint limits"):
+        _ = result.q
+
+
+def test_version_1_files_ask_for_a_rebuild(model, tmp_path):
+    path = model.save(tmp_path / "m.npz")
+    with np.load(path) as npz:
+        data = {k: npz[k] for k in npz.files if k not in ("lower", "upper")}
+    data["format_version"] = np.int64(1)
+    np.savez(tmp_path / "v1.npz", **data)
+    with pytest.raises(OfflineModelError, match="version 1.*rebuild"):
+        load_model(tmp_path / "v1.npz")
+
+
+def test_a_scheduler_address_alone_is_enough(finger):
+    # No distributed.Client in this process: the executor opens (and closes) its own.
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=1, processes=False, threads_per_worker=1, dashboard_address=None
+    ) as cluster:
+        remote = build_manipulability_model(
+            finger, cell_size=CELL, n_samples=40_000, seed=SEED, scheduler=cluster.scheduler_address
+        )
+    local = build_manipulability_model(finger, cell_size=CELL, n_samples=40_000, seed=SEED)
+    np.testing.assert_array_equal(remote.q, local.q)
+
+
+# -- an unreachable Dask scheduler --------------------------------------------------------------
+def test_a_refused_scheduler_address_fails_at_once_naming_it(finger):
+    pytest.importorskip("distributed")
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]  # closed again: nothing listens there
+    address = f"tcp://127.0.0.1:{port}"
+    with pytest.raises(SchedulerConnectionError, match="dask scheduler") as info:
+        build_manipulability_model(finger, cell_size=CELL, n_samples=1000, scheduler=address)
+    assert info.value.address == address
+    assert address in str(info.value) and "refused" in str(info.value)

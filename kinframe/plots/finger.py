@@ -34,7 +34,7 @@ def finger_model(samples: int | None = None, seed: int = 0, cell: float = 0.001)
     """The finger and its maximum-manipulability model (joint limits ignored, Figure 3.1)."""
     finger = load_robot("utah_mit_finger")
     model = build_manipulability_model(
-        finger, cell_size=cell, n_samples=samples or 4_000_000, seed=seed
+        finger, cell_size=cell, n_samples=samples or 4_000_000, seed=seed, respect_limits=False
     )
     return finger, model
 
