@@ -15,6 +15,14 @@
  *
  * kinframe.ik.subproblem documents the conventions; tests/test_native.py checks every function
  * against a NumPy implementation of the same rules.
+ *
+ * The API is private but safe on any input (tests/test_native_safety.py fuzzes it and runs it
+ * under AddressSanitizer and UBSan): an object is usable only after a successful __init__ (a
+ * ready flag every method checks), every index is range-checked at __init__ against the size
+ * it indexes and index arrays must have an integer dtype, and an array is read only as an
+ * aligned float64 array in native byte order (anything else is converted by PyArray_FROMANY or
+ * refused). A ClosedFormPath refuses __init__ while one of its calls (which call back into
+ * Python) runs, so no call sees its state replaced.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -31,20 +39,32 @@
 /* ---------------------------------------------------------------------------------------- */
 /* helpers                                                                                  */
 
-/* A new reference to `obj` as a C-contiguous, aligned 1-D float64 array of length n (n < 0:
- * any length); NULL with a ValueError naming `what` otherwise. */
+/* A new reference to `obj` as an ndim-D float64 array in native byte order that meets
+ * `requirements` (NPY_ARRAY_ALIGNED at least: every read below is a plain double load), or
+ * NULL with NumPy's error. An array that already qualifies is taken as it is (no conversion,
+ * the usual case); anything else goes through PyArray_FROMANY, which converts (byte-swapped
+ * or other dtypes, sequences) or refuses. */
+static PyArrayObject *
+as_double_array(PyObject *obj, int ndim, int requirements)
+{
+    requirements |= NPY_ARRAY_ALIGNED | NPY_ARRAY_NOTSWAPPED;
+    if (PyArray_Check(obj)) {
+        PyArrayObject *a = (PyArrayObject *)obj;
+        if (PyArray_TYPE(a) == NPY_DOUBLE && PyArray_NDIM(a) == ndim &&
+            PyArray_ISNOTSWAPPED(a) && PyArray_CHKFLAGS(a, requirements & ~NPY_ARRAY_NOTSWAPPED)) {
+            Py_INCREF(obj);
+            return a;
+        }
+    }
+    return (PyArrayObject *)PyArray_FROMANY(obj, NPY_DOUBLE, ndim, ndim, requirements);
+}
+
+/* A new reference to `obj` as a C-contiguous, aligned, native-order 1-D float64 array of
+ * length n (n < 0: any length); NULL with a ValueError naming `what` otherwise. */
 static PyArrayObject *
 as_vector(PyObject *obj, npy_intp n, const char *what)
 {
-    if (PyArray_CheckExact(obj)) {
-        PyArrayObject *v = (PyArrayObject *)obj;
-        if (PyArray_TYPE(v) == NPY_DOUBLE && PyArray_NDIM(v) == 1 && PyArray_ISCARRAY_RO(v) &&
-            (n < 0 || PyArray_DIM(v, 0) == n)) {
-            Py_INCREF(obj); /* the usual case: no conversion */
-            return v;
-        }
-    }
-    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(obj, NPY_DOUBLE, 1, 1, NPY_ARRAY_CARRAY_RO);
+    PyArrayObject *a = as_double_array(obj, 1, NPY_ARRAY_IN_ARRAY);
     if (a == NULL) {
         PyErr_Clear();
         PyErr_Format(PyExc_ValueError, "%s must be a 1-D array of numbers", what);
@@ -59,18 +79,38 @@ as_vector(PyObject *obj, npy_intp n, const char *what)
     return a;
 }
 
-/* Copy a 1-D sequence of integers into a freshly allocated buffer of length *n. */
+/* Copy a 1-D sequence of integers into a freshly allocated buffer of length *n; NULL with a
+ * ValueError otherwise. Only integer dtypes are taken (a float index would be truncated, a
+ * bool one is a mask, not an index); an empty sequence of any dtype is no index at all. */
 static Py_ssize_t *
 as_indices(PyObject *obj, Py_ssize_t *n, const char *what)
 {
-    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(obj, NPY_INTP, 1, 1, NPY_ARRAY_CARRAY_RO);
+    PyArrayObject *raw = (PyArrayObject *)PyArray_FROM_O(obj);
+    if (raw == NULL || PyArray_NDIM(raw) != 1) {
+        Py_XDECREF(raw);
+        PyErr_Clear();
+        PyErr_Format(PyExc_ValueError, "%s must be a 1-D array of integers", what);
+        return NULL;
+    }
+    if (PyArray_SIZE(raw) > 0 && !PyArray_ISINTEGER(raw)) {
+        PyErr_Format(PyExc_ValueError, "%s must hold integers, got dtype %S (convert with "
+                     "np.asarray(%s, dtype=int) if the values are whole)", what,
+                     (PyObject *)PyArray_DESCR(raw), what);
+        Py_DECREF(raw);
+        return NULL;
+    }
+    /* Integers of any width and order to native intp (values past intp wrap negative and
+     * fail the callers' range checks). */
+    PyArrayObject *a = (PyArrayObject *)PyArray_FROM_OTF((PyObject *)raw, NPY_INTP,
+                                                         NPY_ARRAY_IN_ARRAY | NPY_ARRAY_FORCECAST);
+    Py_DECREF(raw);
     if (a == NULL) {
         PyErr_Clear();
         PyErr_Format(PyExc_ValueError, "%s must be a 1-D array of integers", what);
         return NULL;
     }
     *n = (Py_ssize_t)PyArray_DIM(a, 0);
-    Py_ssize_t *out = PyMem_Malloc(sizeof(Py_ssize_t) * (*n > 0 ? *n : 1));
+    Py_ssize_t *out = PyMem_New(Py_ssize_t, *n > 0 ? *n : 1);
     if (out == NULL) {
         Py_DECREF(a);
         PyErr_NoMemory();
@@ -109,18 +149,12 @@ py_mod(double a, double b)
     return r;
 }
 
+/* A new reference to `obj` as an aligned, native-order 4×4 float64 array (any strides: it is
+ * read in place, so a pose in Fortran order needs no copy); NULL with a ValueError otherwise. */
 static PyArrayObject *
 as_pose(PyObject *obj, const char *what)
 {
-    if (PyArray_Check(obj)) {
-        PyArrayObject *p = (PyArrayObject *)obj;
-        if (PyArray_TYPE(p) == NPY_DOUBLE && PyArray_NDIM(p) == 2 && PyArray_DIM(p, 0) == 4 &&
-            PyArray_DIM(p, 1) == 4 && PyArray_ISALIGNED(p)) {
-            Py_INCREF(obj); /* the usual case: read in place, any strides */
-            return p;
-        }
-    }
-    PyArrayObject *a = (PyArrayObject *)PyArray_FROMANY(obj, NPY_DOUBLE, 2, 2, NPY_ARRAY_ALIGNED);
+    PyArrayObject *a = as_double_array(obj, 2, NPY_ARRAY_ALIGNED);
     if (a == NULL || PyArray_DIM(a, 0) != 4 || PyArray_DIM(a, 1) != 4) {
         PyErr_Clear();
         Py_XDECREF(a);
@@ -163,7 +197,8 @@ pose_distance(PyObject *A_obj, PyObject *B_obj, double *position, double *orient
     return 0;
 }
 
-/* True when x is a 1-D float64 array (C order) of n finite numbers. */
+/* True when x is a 1-D float64 array of n finite numbers, C-contiguous, aligned and in native
+ * byte order (PyArray_ISCARRAY_RO checks all three): the array is read in place. */
 static int
 is_finite_vector(PyObject *x, npy_intp n)
 {
@@ -185,13 +220,14 @@ is_finite_vector(PyObject *x, npy_intp n)
 
 typedef struct {
     PyObject_HEAD
+    int ready;              /* set by a successful __init__ only; every method checks it */
     Py_ssize_t nq;          /* size of a full configuration */
     Py_ssize_t k;           /* chain joints: columns of the branch array */
-    Py_ssize_t *idx_q;      /* k configuration indices of the chain joints */
+    Py_ssize_t *idx_q;      /* k configuration indices of the chain joints, each in [0, nq) */
     double *window_low;     /* k lower ends of the 2π windows, or NULL: no wrapping */
     Py_ssize_t n_limited;   /* chain columns with a limit check */
-    Py_ssize_t *limited;    /* their column indices */
-    double *lower, *upper;  /* their limits [rad] */
+    Py_ssize_t *limited;    /* their column indices, each in [0, k) */
+    double *lower, *upper;  /* their limits [rad] (n_limited each) */
     double tol_limit;       /* values this far past a limit are clipped, not rejected */
     double tol_dedup;       /* branches within this in every angle are one solution */
 } BranchSelector;
@@ -207,6 +243,9 @@ BranchSelector_dealloc(BranchSelector *self)
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
+/* A BranchSelector is immutable once initialised (a ClosedFormPath relies on its sizes), so
+ * __init__ builds everything in locals, checks it, and stores it only when all is valid: a
+ * failed __init__ leaves the object as new (unusable, and free to try __init__ again). */
 static int
 BranchSelector_init(BranchSelector *self, PyObject *args, PyObject *kwds)
 {
@@ -219,57 +258,95 @@ BranchSelector_init(BranchSelector *self, PyObject *args, PyObject *kwds)
                                      &low_obj, &lim_obj, &lo_obj, &hi_obj, &tol_limit,
                                      &tol_dedup))
         return -1;
-    if (self->idx_q != NULL) {
+    if (self->ready) {
         PyErr_SetString(PyExc_RuntimeError, "BranchSelector is already initialised");
+        return -1;
+    }
+    if (nq < 0) {
+        PyErr_Format(PyExc_ValueError, "nq must be >= 0, got %zd", nq);
         return -1;
     }
     if (!(tol_limit >= 0.0) || !(tol_dedup >= 0.0)) {
         PyErr_SetString(PyExc_ValueError, "tol_limit and tol_dedup must be >= 0");
         return -1;
     }
-    self->nq = nq;
-    self->tol_limit = tol_limit;
-    self->tol_dedup = tol_dedup;
-    self->idx_q = as_indices(idx_obj, &self->k, "idx_q");
-    if (self->idx_q == NULL) return -1;
-    for (Py_ssize_t c = 0; c < self->k; c++) {
-        if (self->idx_q[c] < 0 || self->idx_q[c] >= nq) {
+    Py_ssize_t k = 0, n_limited = 0;
+    Py_ssize_t *idx_q = NULL, *limited = NULL;
+    double *window_low = NULL, *lower = NULL, *upper = NULL;
+    idx_q = as_indices(idx_obj, &k, "idx_q");
+    if (idx_q == NULL) goto fail;
+    for (Py_ssize_t c = 0; c < k; c++) {
+        if (idx_q[c] < 0 || idx_q[c] >= nq) {
             PyErr_Format(PyExc_ValueError, "idx_q[%zd] = %zd is not an index of a configuration "
-                         "of size %zd", c, self->idx_q[c], nq);
-            return -1;
+                         "of size %zd", c, idx_q[c], nq);
+            goto fail;
         }
     }
     if (low_obj != Py_None) {
-        PyArrayObject *a = as_vector(low_obj, self->k, "window_low");
-        if (a == NULL) return -1;
-        self->window_low = copy_doubles(a);
+        PyArrayObject *a = as_vector(low_obj, k, "window_low");
+        if (a == NULL) goto fail;
+        window_low = copy_doubles(a);
         Py_DECREF(a);
-        if (self->window_low == NULL) return -1;
+        if (window_low == NULL) goto fail;
     }
     if (lim_obj != NULL && lim_obj != Py_None) {
-        self->limited = as_indices(lim_obj, &self->n_limited, "limited");
-        if (self->limited == NULL) return -1;
-        for (Py_ssize_t i = 0; i < self->n_limited; i++) {
-            if (self->limited[i] < 0 || self->limited[i] >= self->k) {
+        limited = as_indices(lim_obj, &n_limited, "limited");
+        if (limited == NULL) goto fail;
+        for (Py_ssize_t i = 0; i < n_limited; i++) {
+            if (limited[i] < 0 || limited[i] >= k) {
                 PyErr_Format(PyExc_ValueError, "limited[%zd] = %zd is not a chain column",
-                             i, self->limited[i]);
-                return -1;
+                             i, limited[i]);
+                goto fail;
             }
         }
         if (lo_obj == NULL || hi_obj == NULL) {
             PyErr_SetString(PyExc_ValueError, "limited columns need lower and upper limits");
-            return -1;
+            goto fail;
         }
-        PyArrayObject *lo = as_vector(lo_obj, self->n_limited, "lower");
-        if (lo == NULL) return -1;
-        self->lower = copy_doubles(lo);
+        PyArrayObject *lo = as_vector(lo_obj, n_limited, "lower");
+        if (lo == NULL) goto fail;
+        lower = copy_doubles(lo);
         Py_DECREF(lo);
-        PyArrayObject *hi = as_vector(hi_obj, self->n_limited, "upper");
-        if (hi == NULL) return -1;
-        self->upper = copy_doubles(hi);
+        if (lower == NULL) goto fail;
+        PyArrayObject *hi = as_vector(hi_obj, n_limited, "upper");
+        if (hi == NULL) goto fail;
+        upper = copy_doubles(hi);
         Py_DECREF(hi);
-        if (self->lower == NULL || self->upper == NULL) return -1;
+        if (upper == NULL) goto fail;
     }
+    /* The conversions above may run Python code (__array__, __index__), which could have
+     * initialised this object meanwhile: never overwrite a ready selector. */
+    if (self->ready) {
+        PyErr_SetString(PyExc_RuntimeError, "BranchSelector is already initialised");
+        goto fail;
+    }
+    self->nq = nq;
+    self->k = k;
+    self->idx_q = idx_q;
+    self->window_low = window_low;
+    self->n_limited = n_limited;
+    self->limited = limited;
+    self->lower = lower;
+    self->upper = upper;
+    self->tol_limit = tol_limit;
+    self->tol_dedup = tol_dedup;
+    self->ready = 1;
+    return 0;
+fail:
+    PyMem_Free(idx_q);
+    PyMem_Free(window_low);
+    PyMem_Free(limited);
+    PyMem_Free(lower);
+    PyMem_Free(upper);
+    return -1;
+}
+
+static int
+selector_ready(BranchSelector *self)
+{
+    if (self->ready) return 1;
+    PyErr_SetString(PyExc_RuntimeError, "BranchSelector is not initialised: call __init__ "
+                    "with valid arguments first");
     return 0;
 }
 
@@ -285,25 +362,17 @@ squared_distance(const double *q, const double *ref, Py_ssize_t k)
     return s;
 }
 
-/* The branch array as an aligned 2-D float64 array (any strides: a backend's Eigen matrix
- * comes column-major and is read in place); NULL with a ValueError otherwise. */
+/* The branch array as an aligned, native-order 2-D float64 array (any strides: a backend's
+ * Eigen matrix comes column-major and is read in place); NULL with a ValueError otherwise. */
 static PyArrayObject *
 as_branches(BranchSelector *self, PyObject *Q_obj)
 {
-    PyArrayObject *Qa;
-    if (PyArray_Check(Q_obj) && PyArray_TYPE((PyArrayObject *)Q_obj) == NPY_DOUBLE &&
-        PyArray_NDIM((PyArrayObject *)Q_obj) == 2 && PyArray_ISALIGNED((PyArrayObject *)Q_obj)) {
-        Py_INCREF(Q_obj);
-        Qa = (PyArrayObject *)Q_obj;
-    }
-    else {
-        Qa = (PyArrayObject *)PyArray_FROMANY(Q_obj, NPY_DOUBLE, 2, 2, NPY_ARRAY_ALIGNED);
-        if (Qa == NULL) {
-            PyErr_Clear();
-            PyErr_SetString(PyExc_ValueError, "Q must be a 2-D array of joint angles "
-                            "(branches × chain joints)");
-            return NULL;
-        }
+    PyArrayObject *Qa = as_double_array(Q_obj, 2, NPY_ARRAY_ALIGNED);
+    if (Qa == NULL) {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, "Q must be a 2-D array of joint angles "
+                        "(branches × chain joints)");
+        return NULL;
     }
     /* An empty backend answer may come as a 0×0 array. */
     if (PyArray_DIM(Qa, 0) > 0 && PyArray_DIM(Qa, 1) != self->k) {
@@ -332,8 +401,14 @@ select_rows(BranchSelector *self, PyArrayObject *Qa, const double *base, const d
     double *work = stack;
     Py_ssize_t *order = stack_order;
     if (n > 16 || k > 7) {
-        work = PyMem_Malloc(sizeof(double) * (n * (k + 1) + 1));
-        order = PyMem_Malloc(sizeof(Py_ssize_t) * (n + 1));
+        /* n rows of k angles and a distance, sized without overflow (NumPy's own size limit
+         * keeps n·(k + 1) in range today; this does not rely on it). */
+        if (n > (PY_SSIZE_T_MAX / (Py_ssize_t)sizeof(double) - 1) / (k + 1)) {
+            PyErr_NoMemory();
+            return NULL;
+        }
+        work = PyMem_New(double, n * (k + 1) + 1);
+        order = PyMem_New(Py_ssize_t, n + 1);
         if (work == NULL || order == NULL) {
             PyErr_NoMemory();
             goto done;
@@ -478,10 +553,7 @@ BranchSelector_select(BranchSelector *self, PyObject *const *args, Py_ssize_t na
         PyErr_SetString(PyExc_TypeError, "select takes (Q, base) or (Q, base, ref)");
         return NULL;
     }
-    if (self->idx_q == NULL) {
-        PyErr_SetString(PyExc_RuntimeError, "BranchSelector is not initialised");
-        return NULL;
-    }
+    if (!selector_ready(self)) return NULL;
     PyArrayObject *base, *ref;
     if (base_and_ref(self, args[1], nargs == 3 ? args[2] : Py_None, &base, &ref) < 0) return NULL;
     PyArrayObject *Qa = as_branches(self, args[0]);
@@ -502,6 +574,7 @@ BranchSelector_select(BranchSelector *self, PyObject *const *args, Py_ssize_t na
 static PyObject *
 BranchSelector_repr(BranchSelector *self)
 {
+    if (!self->ready) return PyUnicode_FromString("BranchSelector(not initialised)");
     return PyUnicode_FromFormat("BranchSelector(nq=%zd, chain joints=%zd, wrap=%s, limited=%zd)",
                                 self->nq, self->k, self->window_low ? "True" : "False",
                                 self->n_limited);
@@ -520,7 +593,10 @@ PyDoc_STRVAR(BranchSelector_doc,
 "nq: configuration size; idx_q: configuration index of each chain joint; window_low: lower\n"
 "end of each chain joint's 2π window [rad] (None: angles are used as they are); limited:\n"
 "chain columns whose limits lower/upper [rad] are checked; tol_limit [rad]: values this far\n"
-"past a limit are clipped onto it; tol_dedup [rad]: rows this close in every angle merge.");
+"past a limit are clipped onto it; tol_dedup [rad]: rows this close in every angle merge.\n"
+"idx_q and limited hold integers (any integer dtype; floats and bools are refused), each in\n"
+"range. A selector is fixed once initialised (a second __init__ raises RuntimeError); one\n"
+"whose __init__ failed refuses every call until an __init__ succeeds.");
 
 static PyTypeObject BranchSelectorType = {
     PyVarObject_HEAD_INIT(NULL, 0)
@@ -540,6 +616,8 @@ static PyTypeObject BranchSelectorType = {
 
 typedef struct {
     PyObject_HEAD
+    int ready;              /* set by a successful __init__ only; every method checks it */
+    Py_ssize_t busy;        /* calls running (they call back into Python): no __init__ then */
     BranchSelector *selector;
     /* the FK check: forward_kinematics(model, data, q); frame_placement(model, data,
      * frame_id).homogeneous against the target, within tol */
@@ -566,10 +644,22 @@ static const char *RESULT_FIELDS[7] = {"solutions", "reason",     "position_erro
                                        "orientation_error", "iterations", "method", "details"};
 enum { F_SOLUTIONS, F_REASON, F_POSITION, F_ORIENTATION, F_ITERATIONS, F_METHOD, F_DETAILS };
 
-/* The instance offsets of the result class's fields: each must be a __slots__ member. */
+/* The instance offsets of the result class's fields: each must be a __slots__ member of the
+ * class itself or of one of its bases (an offset into its own layout), no two at one offset.
+ * The class must be a plain Python class (object's __new__, no built-in base but object):
+ * results are made by tp_alloc and filled in place, which is sound only for such a layout. */
 static int
 find_field_offsets(PyTypeObject *type, Py_ssize_t *offsets)
 {
+    int plain = type->tp_new == PyBaseObject_Type.tp_new && type->tp_itemsize == 0;
+    for (PyTypeObject *t = type; plain && t != &PyBaseObject_Type; t = t->tp_base)
+        plain = t != NULL && PyType_HasFeature(t, Py_TPFLAGS_HEAPTYPE) && t->tp_itemsize == 0;
+    if (!plain) {
+        PyErr_Format(PyExc_TypeError, "the result class %s must be a plain class with "
+                     "__slots__ (no built-in base but object, no __new__ of its own)",
+                     type->tp_name);
+        return -1;
+    }
     for (int f = 0; f < 7; f++) {
         PyObject *d = PyObject_GetAttrString((PyObject *)type, RESULT_FIELDS[f]);
         if (d == NULL) {
@@ -577,8 +667,15 @@ find_field_offsets(PyTypeObject *type, Py_ssize_t *offsets)
             PyErr_Clear();
         }
         int ok = d != NULL && Py_IS_TYPE(d, &PyMemberDescr_Type) &&
-                 ((PyMemberDescrObject *)d)->d_member->type == T_OBJECT_EX;
-        if (ok) offsets[f] = ((PyMemberDescrObject *)d)->d_member->offset;
+                 ((PyMemberDescrObject *)d)->d_member->type == T_OBJECT_EX &&
+                 PyType_IsSubtype(type, PyDescr_TYPE(d));
+        if (ok) {
+            Py_ssize_t offset = ((PyMemberDescrObject *)d)->d_member->offset;
+            ok = offset >= (Py_ssize_t)sizeof(PyObject) &&
+                 offset + (Py_ssize_t)sizeof(PyObject *) <= type->tp_basicsize;
+            for (int g = 0; ok && g < f; g++) ok = offsets[g] != offset;
+            offsets[f] = offset;
+        }
         Py_XDECREF(d);
         if (!ok) {
             PyErr_Format(PyExc_TypeError, "the result class %s needs a __slots__ field %s",
@@ -613,6 +710,7 @@ ClosedFormPath_traverse(ClosedFormPath *self, visitproc visit, void *arg)
 static int
 ClosedFormPath_clear(ClosedFormPath *self)
 {
+    self->ready = 0;
     Py_CLEAR(self->selector);
     Py_CLEAR(self->forward_kinematics);
     Py_CLEAR(self->frame_placement);
@@ -639,6 +737,9 @@ ClosedFormPath_dealloc(ClosedFormPath *self)
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
+/* __init__ first releases whatever an earlier __init__ left (the object is then unusable), then
+ * builds the new state in locals and stores it only when all of it is valid: a failed
+ * __init__ leaves the object empty (no reference kept), a successful one fully replaced. */
 static int
 ClosedFormPath_init(ClosedFormPath *self, PyObject *args, PyObject *kwds)
 {
@@ -647,14 +748,17 @@ ClosedFormPath_init(ClosedFormPath *self, PyObject *args, PyObject *kwds)
     PyObject *selector, *check, *result, *backend = Py_None, *fallback = Py_None;
     PyObject *neutral = Py_None, *neutral_ref = Py_None;
     const char *branches = "Q", *flags = "is_LS";
-    if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!OO|OOOOss", keywords, &BranchSelectorType,
-                                     &selector, &check, &result, &backend, &fallback, &neutral,
-                                     &neutral_ref, &branches, &flags))
-        return -1;
-    if (self->selector != NULL) {
-        PyErr_SetString(PyExc_RuntimeError, "ClosedFormPath is already initialised");
+    if (self->busy) {
+        PyErr_SetString(PyExc_RuntimeError, "ClosedFormPath cannot be initialised again while "
+                        "one of its calls is running");
         return -1;
     }
+    ClosedFormPath_clear(self);
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!O!O!|OOOOss", keywords, &BranchSelectorType,
+                                     &selector, &PyTuple_Type, &check, &PyTuple_Type, &result,
+                                     &backend, &fallback, &neutral, &neutral_ref, &branches,
+                                     &flags))
+        return -1;
     PyObject *fk, *placement, *model, *data, *frame_id, *result_type, *method, *details;
     double tol, tol_near;
     if (!PyArg_ParseTuple(check, "OOOOOdd;check is (forward_kinematics, frame_placement, model, "
@@ -665,27 +769,37 @@ ClosedFormPath_init(ClosedFormPath *self, PyObject *args, PyObject *kwds)
                           &PyType_Type, &result_type, &method, &PyDict_Type, &details))
         return -1;
     BranchSelector *sel = (BranchSelector *)selector;
-    if (sel->idx_q == NULL) {
+    if (!sel->ready) {
         PyErr_SetString(PyExc_ValueError, "the BranchSelector is not initialised");
         return -1;
     }
-    if (find_field_offsets((PyTypeObject *)result_type, self->field_offset) < 0) return -1;
-    if (neutral != Py_None) {
-        self->neutral = as_vector(neutral, sel->nq, "neutral");
-        if (self->neutral == NULL) return -1;
-    }
-    if (neutral_ref != Py_None) {
-        self->neutral_ref = as_vector(neutral_ref, sel->k, "neutral_ref");
-        if (self->neutral_ref == NULL) return -1;
-    }
+    Py_ssize_t field_offset[7];
+    if (find_field_offsets((PyTypeObject *)result_type, field_offset) < 0) return -1;
     if (backend != Py_None && (fallback == Py_None || neutral == Py_None)) {
         PyErr_SetString(PyExc_ValueError, "solve() needs a backend, a fallback and the neutral "
                         "configuration");
         return -1;
     }
-    self->branches_attr = PyUnicode_InternFromString(branches);
-    self->flags_attr = PyUnicode_InternFromString(flags);
-    if (self->branches_attr == NULL || self->flags_attr == NULL) return -1;
+    PyArrayObject *neutral_a = NULL, *neutral_ref_a = NULL;
+    PyObject *branches_attr = NULL, *flags_attr = NULL;
+    if (neutral != Py_None) {
+        neutral_a = as_vector(neutral, sel->nq, "neutral");
+        if (neutral_a == NULL) goto fail;
+    }
+    if (neutral_ref != Py_None) {
+        neutral_ref_a = as_vector(neutral_ref, sel->k, "neutral_ref");
+        if (neutral_ref_a == NULL) goto fail;
+    }
+    branches_attr = PyUnicode_InternFromString(branches);
+    flags_attr = PyUnicode_InternFromString(flags);
+    if (branches_attr == NULL || flags_attr == NULL) goto fail;
+    /* The conversions above may run Python code, which could have initialised this object
+     * meanwhile: what is there is released after the new state is in place. */
+    PyObject *old[15] = {
+        (PyObject *)self->selector, self->forward_kinematics, self->frame_placement,
+        self->model, self->data, self->frame_id, self->result_type, self->method, self->details,
+        self->backend, self->branches_attr, self->flags_attr, self->fallback,
+        (PyObject *)self->neutral, (PyObject *)self->neutral_ref};
 #define KEEP(field, value) \
     Py_INCREF(value);      \
     self->field = value
@@ -698,14 +812,31 @@ ClosedFormPath_init(ClosedFormPath *self, PyObject *args, PyObject *kwds)
     KEEP(result_type, result_type);
     KEEP(method, method);
     KEEP(details, details);
-    if (backend != Py_None) {
-        KEEP(backend, backend);
-        KEEP(fallback, fallback);
-    }
 #undef KEEP
+    self->backend = NULL;
+    self->fallback = NULL;
+    if (backend != Py_None) {
+        Py_INCREF(backend);
+        self->backend = backend;
+        Py_INCREF(fallback);
+        self->fallback = fallback;
+    }
+    self->neutral = neutral_a; /* the new references made above, kept */
+    self->neutral_ref = neutral_ref_a;
+    self->branches_attr = branches_attr;
+    self->flags_attr = flags_attr;
+    memcpy(self->field_offset, field_offset, sizeof(field_offset));
     self->tol = tol;
     self->tol_near = tol_near;
+    self->ready = 1;
+    for (int i = 0; i < 15; i++) Py_XDECREF(old[i]);
     return 0;
+fail:
+    Py_XDECREF(neutral_a);
+    Py_XDECREF(neutral_ref_a);
+    Py_XDECREF(branches_attr);
+    Py_XDECREF(flags_attr);
+    return -1;
 }
 
 /* The flags as a 1-D bool array (a new reference), NULL with a ValueError otherwise. */
@@ -898,6 +1029,15 @@ PyDoc_STRVAR(finish_doc,
 "the template with backend_branches, rejected and dropped set), set in its slots without\n"
 "calling __init__.");
 
+static int
+path_ready(ClosedFormPath *self)
+{
+    if (self->ready) return 1;
+    PyErr_SetString(PyExc_RuntimeError, "ClosedFormPath is not initialised: call __init__ with "
+                    "valid arguments first");
+    return 0;
+}
+
 static PyObject *
 ClosedFormPath_finish(ClosedFormPath *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -906,18 +1046,17 @@ ClosedFormPath_finish(ClosedFormPath *self, PyObject *const *args, Py_ssize_t na
                         "base, ref)");
         return NULL;
     }
-    if (self->selector == NULL) {
-        PyErr_SetString(PyExc_RuntimeError, "ClosedFormPath is not initialised");
-        return NULL;
-    }
+    if (!path_ready(self)) return NULL;
+    self->busy++; /* the conversions and the FK check call back into Python */
     PyArrayObject *base, *ref;
-    if (base_and_ref(self->selector, args[3], nargs == 5 ? args[4] : Py_None, &base, &ref) < 0)
-        return NULL;
-    PyObject *result = finish_core(self, args[0], args[1], args[2],
-                                   (const double *)PyArray_DATA(base),
-                                   ref == NULL ? NULL : (const double *)PyArray_DATA(ref));
-    Py_DECREF(base);
-    Py_XDECREF(ref);
+    PyObject *result = NULL;
+    if (base_and_ref(self->selector, args[3], nargs == 5 ? args[4] : Py_None, &base, &ref) == 0) {
+        result = finish_core(self, args[0], args[1], args[2], (const double *)PyArray_DATA(base),
+                             ref == NULL ? NULL : (const double *)PyArray_DATA(ref));
+        Py_DECREF(base);
+        Py_XDECREF(ref);
+    }
+    self->busy--;
     return result;
 }
 
@@ -928,6 +1067,8 @@ PyDoc_STRVAR(solve_doc,
 "vector of nq finite values, backend(target), then finish() with base = q_ref (or the\n"
 "neutral configuration) and ref = its chain angles. Any other input, and any answer that\n"
 "finish() leaves to the general path, goes to fallback(target, q_ref, answer or None).");
+
+static PyObject *solve_core(ClosedFormPath *self, PyObject *target, PyObject *q_ref);
 
 static PyObject *
 ClosedFormPath_solve(ClosedFormPath *self, PyObject *const *args, size_t nargsf,
@@ -952,14 +1093,28 @@ ClosedFormPath_solve(ClosedFormPath *self, PyObject *const *args, size_t nargsf,
         PyErr_SetString(PyExc_TypeError, "solve takes (target, q_ref=None)");
         return NULL;
     }
+    if (!path_ready(self)) return NULL;
     if (self->backend == NULL) {
         PyErr_SetString(PyExc_RuntimeError, "solve needs a ClosedFormPath built with a backend");
         return NULL;
     }
+    self->busy++; /* the backend, the FK check and the fallback are Python calls */
+    PyObject *result = solve_core(self, target, q_ref);
+    self->busy--;
+    return result;
+}
+
+/* The work of solve() on a ready path with a backend. */
+static PyObject *
+solve_core(ClosedFormPath *self, PyObject *target, PyObject *q_ref)
+{
     BranchSelector *sel = self->selector;
     PyArrayObject *T = (PyArrayObject *)target;
+    /* A byte-swapped or unaligned target is not the usual case: the general path converts it
+     * before the backend sees it. */
     int usual = PyArray_CheckExact(target) && PyArray_TYPE(T) == NPY_DOUBLE &&
-                PyArray_NDIM(T) == 2 && PyArray_DIM(T, 0) == 4 && PyArray_DIM(T, 1) == 4;
+                PyArray_NDIM(T) == 2 && PyArray_DIM(T, 0) == 4 && PyArray_DIM(T, 1) == 4 &&
+                PyArray_ISNOTSWAPPED(T) && PyArray_ISALIGNED(T);
     const double *base = NULL, *ref = NULL;
     double ref_values[16];
     if (usual && q_ref == Py_None) {
@@ -1016,7 +1171,10 @@ PyDoc_STRVAR(ClosedFormPath_doc,
 "backend, the compiled solver\n"
 "(a 4×4 pose → an answer whose attributes `branches` and `flags` hold the n×k branch angles\n"
 "and one approximate-branch flag per row), fallback(target, q_ref, answer or None), the\n"
-"general path, and the neutral configuration with its chain angles (None: all zero).");
+"general path, and the neutral configuration with its chain angles (None: all zero).\n"
+"__init__ may be called again (not from inside one of the path's own calls): it first\n"
+"releases everything the path held, so a failed one leaves it unusable until an __init__\n"
+"succeeds. The result class must be a plain class with those __slots__ fields.");
 
 static PyTypeObject ClosedFormPathType = {
     PyVarObject_HEAD_INIT(NULL, 0)
