@@ -684,14 +684,100 @@ def _build_model(
 
 _PREFIX = re.compile(r"[\s<]/?([A-Za-z_][\w.-]*):[A-Za-z_]")
 
+#: Model size limits checked before Pinocchio builds a URDF, by the environment variable that
+#: raises each: (default, what it counts, why). Measured: Pinocchio's data takes about 64·n³
+#: bytes for n moving joints whatever the tree's shape (0.5 GB at 200, 1.7 GB at 300, 4 GB at
+#: 400); its parser recurses once per joint of a chain and overflows an 8 MB stack between 3500
+#: and 4000 deep; kinframe's own loading slows down past a few thousand links. The largest
+#: robot of example-robot-data (tiago_dual: 101 moving joints, 130 links, 21 deep, 0.2 MB) is
+#: far inside every limit.
+URDF_LIMITS: dict[str, tuple[int, str, str]] = {
+    "KINFRAME_MAX_URDF_BYTES": (10_000_000, "bytes", "the file is read whole"),
+    "KINFRAME_MAX_JOINTS": (
+        200,
+        "moving joints",
+        "Pinocchio's data grows with the cube of the joint count",
+    ),
+    "KINFRAME_MAX_LINKS": (2000, "links", "every link is a frame kinframe indexes"),
+    "KINFRAME_MAX_DEPTH": (
+        500,
+        "joints in its longest chain",
+        "Pinocchio's parser recurses once per joint of a chain",
+    ),
+}
+
+
+def urdf_limit(setting: str) -> int:
+    """The limit ``setting`` (a key of :data:`URDF_LIMITS`): the environment's value, else the
+    default.
+
+    Raises:
+        ConfigurationError: the environment variable is not a positive whole number.
+    """
+    default = URDF_LIMITS[setting][0]
+    text = os.environ.get(setting, "").strip()
+    if not text:
+        return default
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise ConfigurationError(
+            f"{setting}={text!r} is not a positive whole number; unset it for the default {default}"
+        )
+    return value
+
+
+def _check_urdf_limit(path: Path, setting: str, count: int) -> None:
+    """Refuse ``path`` when ``count`` exceeds the limit ``setting``, naming how to raise it."""
+    limit = urdf_limit(setting)
+    if count > limit:
+        _, counted, why = URDF_LIMITS[setting]
+        raise URDFError(
+            str(path),
+            f"{count} {counted}, more than the limit of {limit} ({setting}; {why}); set "
+            f"{setting}={count} to load it anyway",
+        )
+
+
+def _chain_depth(root: ET.Element) -> int:
+    """The number of joints on the longest path from a root link to a leaf (cycles cut)."""
+    children: dict[str, list[str]] = {}
+    has_parent: set[str] = set()
+    for joint in root.findall("joint"):
+        parent, child = joint.find("parent"), joint.find("child")
+        if parent is None or child is None:
+            continue  # urdfdom names the malformed joint
+        children.setdefault(parent.get("link", ""), []).append(child.get("link", ""))
+        has_parent.add(child.get("link", ""))
+    starts = [name for name in children if name not in has_parent] or list(children)[:1]
+    deepest = 0
+    seen: set[str] = set()
+    stack = [(name, 0) for name in starts]  # iterative: a deep chain must not recurse here
+    while stack:
+        name, depth = stack.pop()
+        if name in seen:
+            continue
+        seen.add(name)
+        deepest = max(deepest, depth)
+        stack.extend((child, depth + 1) for child in children.get(name, ()))
+    return deepest
+
 
 def _check_urdf_xml(path: Path) -> None:
     """What urdfdom accepts silently but makes a wrong model: a missing ``<robot>`` root or
     links, and a moving joint whose axis is the zero vector (its rotation would be scaled).
+    Models beyond :data:`URDF_LIMITS` are refused before they are read or built.
 
     Attributes in undeclared XML namespaces (Drake's ``drake:…``, Gazebo's) are legal for
     urdfdom, so they are declared here before parsing instead of being refused.
     """
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise URDFError(str(path), f"cannot read it ({exc.strerror})") from None
+    _check_urdf_limit(path, "KINFRAME_MAX_URDF_BYTES", size)
     try:
         text = path.read_text(encoding="utf-8", errors="replace")
     except OSError as exc:
@@ -704,6 +790,11 @@ def _check_urdf_xml(path: Path) -> None:
         raise URDFError(str(path), f"the root element is <{root.tag}>, expected <robot>")
     if not root.findall("link"):
         raise URDFError(str(path), "it defines no <link>")
+    # Top-level joints only: a <transmission> names joints too.
+    moving = sum(1 for joint in root.findall("joint") if joint.get("type") != "fixed")
+    _check_urdf_limit(path, "KINFRAME_MAX_JOINTS", moving)
+    _check_urdf_limit(path, "KINFRAME_MAX_LINKS", len(root.findall("link")))
+    _check_urdf_limit(path, "KINFRAME_MAX_DEPTH", _chain_depth(root))
     for joint in root.iter("joint"):
         if joint.get("type") not in ("revolute", "continuous", "prismatic"):
             continue

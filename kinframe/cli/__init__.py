@@ -91,6 +91,8 @@ def join_numeric_options(argv: Sequence[str]) -> list[str]:
 def _is_negative_number(token: str) -> bool:
     if not token.startswith("-") or token.startswith("--"):
         return False
+    if re.match(r"-(?:\.?\d|pi\b)", token):
+        return True  # a value even if a bad one (-1e999): the parser then says what is wrong
     from kinframe.cli._format import parse_number
 
     try:

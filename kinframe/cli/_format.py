@@ -27,19 +27,73 @@ def parse_numbers(values: Sequence[str] | None, what: str) -> list[float] | None
     return out
 
 
+#: The longest number or expression accepted [characters] and the most operations applied one
+#: to the result of another (``1+1+1`` is two): far beyond any hand-written value, and small
+#: enough that no input can exhaust the recursion limit or the memory while being parsed.
+MAX_EXPRESSION_LENGTH = 200
+MAX_EXPRESSION_DEPTH = 64
+
+_EXAMPLES = "use e.g. 0.5, -1e-3, pi/2, -3*pi/4"
+
+
 def parse_number(text: str, what: str) -> float:
-    """A float, or simple arithmetic with ``pi`` such as ``-pi/4`` or ``2*pi/3``."""
-    try:
-        return float(text)
-    except ValueError:
-        pass
-    try:
-        value = _evaluate(ast.parse(text.strip().lower(), mode="eval").body)
-    except (SyntaxError, ValueError, ZeroDivisionError):
+    """A finite float, or simple arithmetic with ``pi`` such as ``-pi/4`` or ``2*pi/3``.
+
+    Only numbers, ``pi``, ``+ - * /`` and parentheses are understood. Every intermediate result
+    must be finite (``1e999``, ``nan``, ``1e200*1e200`` and ``1/(1e200*1e200)`` are refused).
+
+    Raises:
+        ConfigurationError: ``text`` is not such a number, is longer than
+            :data:`MAX_EXPRESSION_LENGTH` characters, chains more than
+            :data:`MAX_EXPRESSION_DEPTH` operations, divides by zero or is not finite; the
+            one-line message starts with ``what``. Nothing else is ever raised.
+    """
+    text = str(text)
+    shown = _shown(text.strip())  # without the CLI's leading space before a negative value
+    if len(text) > MAX_EXPRESSION_LENGTH:
         raise ConfigurationError(
-            f"{what}: {text!r} is not a number (use e.g. 0.5, -1e-3, pi/2, -3*pi/4)"
-        ) from None
-    return float(value)
+            f"{what}: {shown} is {len(text)} characters long; a number has at most "
+            f"{MAX_EXPRESSION_LENGTH} ({_EXAMPLES})"
+        )
+    try:
+        value = float(text)
+    except ValueError:
+        value = None
+    if value is None:
+        try:
+            tree = ast.parse(text.strip().lower(), mode="eval").body
+            value = _evaluate(tree, 0)
+        except _TooDeep:
+            raise ConfigurationError(
+                f"{what}: {shown} chains more than {MAX_EXPRESSION_DEPTH} operations; write it "
+                f"more simply ({_EXAMPLES})"
+            ) from None
+        except ZeroDivisionError:
+            raise ConfigurationError(f"{what}: {shown} divides by zero") from None
+        except (OverflowError, _NotFinite):
+            value = math.inf
+        except (SyntaxError, ValueError, TypeError, RecursionError, MemoryError):
+            # ValueError includes UnicodeError (lone surrogates) and null bytes.
+            raise ConfigurationError(f"{what}: {shown} is not a number ({_EXAMPLES})") from None
+    if not math.isfinite(value):
+        raise ConfigurationError(
+            f"{what}: {shown} is not a finite number (its magnitude must stay below "
+            f"{sys.float_info.max:.4g} throughout); {_EXAMPLES}"
+        )
+    return value
+
+
+def _shown(text: str, width: int = 40) -> str:
+    """``text`` quoted for a one-line message, cut to about ``width`` characters."""
+    return repr(text) if len(text) <= width else repr(text[:width]) + "…"
+
+
+class _TooDeep(Exception):
+    pass
+
+
+class _NotFinite(Exception):
+    pass
 
 
 _OPS = {
@@ -50,17 +104,29 @@ _OPS = {
 }
 
 
-def _evaluate(node: ast.AST) -> float:
-    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
-        return float(node.value)
-    if isinstance(node, ast.Name) and node.id == "pi":
-        return math.pi
-    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-        value = _evaluate(node.operand)
-        return -value if isinstance(node.op, ast.USub) else value
-    if isinstance(node, ast.BinOp) and type(node.op) in _OPS:
-        return _OPS[type(node.op)](_evaluate(node.left), _evaluate(node.right))
-    raise ValueError("not a number")
+def _evaluate(node: ast.AST, depth: int) -> float:
+    """The value of an arithmetic ``node``; every step finite (``_NotFinite`` otherwise)."""
+    if depth > MAX_EXPRESSION_DEPTH:
+        raise _TooDeep
+    if (
+        isinstance(node, ast.Constant)
+        and isinstance(node.value, (int, float))
+        and not isinstance(node.value, bool)
+    ):
+        value = float(node.value)  # OverflowError for an int beyond the float range
+    elif isinstance(node, ast.Name) and node.id == "pi":
+        value = math.pi
+    elif isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+        value = _evaluate(node.operand, depth + 1)
+        value = -value if isinstance(node.op, ast.USub) else value
+    elif isinstance(node, ast.BinOp) and type(node.op) in _OPS:
+        left = _evaluate(node.left, depth + 1)
+        value = _OPS[type(node.op)](left, _evaluate(node.right, depth + 1))
+    else:
+        raise ValueError("not a number")
+    if not math.isfinite(value):
+        raise _NotFinite
+    return value
 
 
 def add_json_flag(parser: argparse.ArgumentParser) -> None:

@@ -162,6 +162,11 @@ def cmd_workspace(args: argparse.Namespace) -> int:
     from kinframe import workspace as ws
 
     robot = robot_from_args(args)  # --floating-base, --lock, --package-dir as everywhere
+    if robot.base_joint is not None:
+        raise KinframeError(
+            f"{robot.name}: with --floating-base the base goes anywhere, so the workspace is "
+            "unbounded; leave --floating-base out to sample it relative to the base"
+        )
     frame = args.frame or robot.default_frame
     limits = not args.ignore_limits
     start = time.perf_counter()
