@@ -1,5 +1,5 @@
 """Models beyond the size limits are refused in one line before Pinocchio builds them, and each
-limit can be raised through its environment variable (kinframe.robot.URDF_LIMITS)."""
+limit can be raised through its environment variable (kinframe.urdf.URDF_LIMITS)."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import pytest
 from kinframe import load_robot
 from kinframe.cli import EXIT_ERROR
 from kinframe.exceptions import ConfigurationError, URDFError
-from kinframe.robot import URDF_LIMITS, _check_urdf_xml
+from kinframe.urdf import URDF_LIMITS, _check_urdf_xml
 
 LIMIT_SETTINGS = ("KINFRAME_MAX_URDF_BYTES", "KINFRAME_MAX_JOINTS", "KINFRAME_MAX_LINKS")
 
