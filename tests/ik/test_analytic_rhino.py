@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import re
 
@@ -432,3 +433,109 @@ def test_a_folded_elbow_is_singular_only_where_the_limits_allow_it(tmp_path, sol
         assert robot.within_limits(q)
         assert np.linalg.norm(robot.position(q) - p) < 1e-12
         assert gripper_pitch_roll(robot, q) == pytest.approx((math.pi / 2, 0.0), abs=1e-9)
+
+
+# -- absurd angles and the FK check -----------------------------------------------------------
+def _pose_with_pitch(rhino, pitch):
+    """A configuration within the limits whose gripper pitch is ``pitch`` (wrapped) [rad]."""
+    # Front branch, arm in its vertical plane: θ234 = pitch − π/2 (module docstring).
+    theta234 = math.atan2(math.sin(pitch), math.cos(pitch)) - math.pi / 2
+    for theta2 in np.linspace(-2.2, 0.7, 30):
+        for theta3 in np.linspace(-2.2, 2.2, 45):
+            q = np.array([0.4, theta2, theta3, theta234 - theta2 - theta3, 0.0, 0.0])
+            # The pitch is measured from the direction toward the tool point: keep poses whose
+            # tool point lies in front of the waist axis, where it is θ234 + π/2.
+            if rhino.within_limits(q) and gripper_pitch_roll(rhino, q)[0] == pytest.approx(
+                theta234 + math.pi / 2
+            ):
+                return q
+    raise AssertionError(f"no test pose with pitch {pitch}")
+
+
+@pytest.mark.parametrize(
+    ("pitch", "roll"), [(1e308, 0.0), (-1e308, 1e300), (1e17, -1e17), (7.5, 1e16 + 0.3)]
+)
+def test_huge_angles_are_wrapped_and_every_solution_passes_fk(rhino, solver, pitch, roll):
+    q = _pose_with_pitch(rhino, pitch)
+    q[4] = math.atan2(math.sin(roll), math.cos(roll))  # the roll the huge value stands for
+    p = rhino.position(q)
+    result = solver.solve(Target(p, pitch=pitch, roll=roll))
+    assert result.success, result.reason
+    assert _contains(result.solutions, q)
+    for s in result.solutions:
+        assert np.linalg.norm(rhino.position(s) - p) < 1e-9
+        got_pitch, got_roll = gripper_pitch_roll(rhino, s)
+        # Equal as angles: sin and cos of the huge values are exact in libm.
+        for got, want in ((got_pitch, pitch), (got_roll, roll)):
+            assert math.cos(got) == pytest.approx(math.cos(want), abs=1e-9)
+            assert math.sin(got) == pytest.approx(math.sin(want), abs=1e-9)
+    assert result.position_error < 1e-9 and result.orientation_error < 1e-9
+
+
+class _MiscomputedSolver(RhinoXRSolver):
+    """A closed form with a bug in the elbow-positive branches (θ3 off by 0.05 rad)."""
+
+    def _config(self, q_ref, angles, theta2, theta3):
+        q = super()._config(q_ref, angles, theta2, theta3)
+        if theta3 > 0:
+            q[2] += 0.05
+        return q
+
+
+def test_a_branch_that_fails_its_fk_check_is_never_returned(rhino):
+    p = np.array([0.25, 0.0, 0.4])
+    target = Target(p, pitch=math.pi / 2, roll=0.3)
+    honest = RhinoXRSolver(rhino).solve(target)
+    result = _MiscomputedSolver(rhino).solve(target)
+    assert 0 < len(result.solutions) < len(honest.solutions)
+    for s in result.solutions + result.details["rejected"]:
+        assert np.linalg.norm(rhino.position(s) - p) < 1e-9
+    unverified = result.details["unverified"]
+    assert unverified and all(miss > 1e-3 for _, miss, _ in unverified)
+    assert result.position_error < 1e-9
+
+
+def test_every_branch_failing_its_fk_check_is_no_solution(rhino):
+    class Broken(RhinoXRSolver):
+        def _config(self, q_ref, angles, theta2, theta3):
+            q = super()._config(q_ref, angles, theta2, theta3)
+            q[1] += 0.1
+            return q
+
+    result = Broken(rhino).solve(Target([0.25, 0.0, 0.4], pitch=math.pi / 2, roll=0.3))
+    assert result.solutions == []
+    assert re.match(r"did not converge: none of the closed form's 4 branch\(es\)", result.reason)
+    assert "passes its FK check" in result.reason
+
+
+def test_cli_huge_pitch_answers_as_its_wrapped_value(capsys):
+    from kinframe.cli import EXIT_ERROR, EXIT_UNREACHABLE, main
+
+    def run(*argv):
+        try:
+            code = main(["ik", "rhino_xr", "--target", "0.3", "0.1", "0.2", *argv, "--json"])
+        except SystemExit as exc:  # refused by the argument parser
+            code = exc.code
+        out, err = capsys.readouterr()
+        return code, out, err
+
+    # The issue's case: 1e308 rad is 2.6710 rad as an angle, where this point is out of reach.
+    code, out, _ = run("--pitch", "1e308", "--roll", "0")
+    wrapped = math.atan2(math.sin(1e308), math.cos(1e308))
+    code_wrapped, out_wrapped, _ = run("--pitch", repr(wrapped), "--roll", "0")
+    assert code == code_wrapped == EXIT_UNREACHABLE
+    assert json.loads(out)["solutions"] == json.loads(out_wrapped)["solutions"] == []
+    # A huge pitch whose angle reaches the point: every answer hits it.
+    code, out, _ = run("--pitch", "1e17", "--roll", "1e300", "--all")
+    data = json.loads(out)
+    if code == 0:
+        for position in data["fk_positions"]:
+            assert np.linalg.norm(np.array(position) - [0.3, 0.1, 0.2]) < 1e-9
+        assert data["position_error"] < 1e-9
+    else:
+        assert code == EXIT_UNREACHABLE and data["solutions"] == []
+    for value in ("nan", "inf", "-inf"):
+        code, _out, err = run(f"--pitch={value}", "--roll", "0")
+        assert code == EXIT_ERROR  # refused in one line
+        (line,) = err.strip().splitlines()
+        assert "finite" in line and "Traceback" not in err

@@ -32,6 +32,17 @@ pose reached by up to four branches: **front** (θ1 = atan2(y, x)) and **back** 
 reaching over its own base), each **elbow-up** and **elbow-down** (the elbow above or below the
 shoulder–wrist line).
 
+**Angles.** A finite pitch or roll of any size is wrapped into [−π, π] first, through
+``atan2(sin, cos)``: the library sine and cosine reduce their argument exactly, while
+``θ − 2πk`` in floating point loses every digit for huge θ (at 10³⁰⁸ the float 2π alone is off
+by about 10²⁹¹ turns). A non-finite angle is refused by :class:`~kinframe.ik.base.Target`.
+
+**FK check.** Every branch the closed form builds is checked by Pinocchio FK before it is
+returned (as a solution, a rejected branch, a family member or a nearest solution): a branch
+that misses the tool point by more than :data:`FK_CHECK_POSITION` or the orientation by more
+than :data:`FK_CHECK_ORIENTATION` is dropped and listed in ``details["unverified"]``; when every
+branch fails, the reason is "did not converge".
+
 Waist singularity: on the waist axis (x = y = 0) the waist angle is free. The solver keeps the
 waist angle of ``q_ref`` (its direction is u; only the front branches are formed) and sets
 ``details["waist_singular"]``; :func:`gripper_pitch_roll` likewise measures pitch and roll from
@@ -41,7 +52,7 @@ the waist direction there.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pinocchio as pin
@@ -59,6 +70,8 @@ from kinframe.ik.base import Target
 from kinframe.robot import Robot
 
 __all__ = [
+    "FK_CHECK_ORIENTATION",
+    "FK_CHECK_POSITION",
     "ORIENTATION_RESIDUAL_TOL",
     "RhinoDH",
     "RhinoXRSolver",
@@ -69,6 +82,11 @@ __all__ = [
 
 #: A goal rotation farther than this [rad] from every reachable one is "orientation not reachable".
 ORIENTATION_RESIDUAL_TOL = 1e-6
+#: A branch whose FK misses the tool point by more than this [m] is never returned.
+FK_CHECK_POSITION = 1e-6
+#: A branch whose FK misses the (nearest reachable) orientation by more than this [rad] is never
+#: returned.
+FK_CHECK_ORIENTATION = 1e-6
 # Model placements must match the DH structure to this precision [m, unitless].
 _TOL_MODEL = 1e-9
 _Z = np.array([0.0, 0.0, 1.0])
@@ -122,6 +140,24 @@ def pitch_roll_rotation(u: np.ndarray, pitch: float, roll: float) -> np.ndarray:
     y_ref = _cross(a, x_ref)
     x = math.cos(roll) * x_ref + math.sin(roll) * y_ref
     return np.column_stack((x, _cross(a, x), a))
+
+
+def _wrapped(angle: float | None) -> float | None:
+    """``angle`` [rad] wrapped into [−π, π]; unchanged when it already is (or is ``None``)."""
+    if angle is None or -math.pi <= angle <= math.pi:
+        return angle
+    # sin and cos reduce their argument exactly (θ − 2πk in floats does not, for huge θ).
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def _rotation_angle(R_a: np.ndarray, R_b: np.ndarray) -> float:
+    """Angle [rad] of the rotation between two rotation matrices (robust near 0 and π)."""
+    # atan2 of the sine and cosine parts, unlike acos((trace − 1) / 2), keeps its precision.
+    D = R_a.T @ R_b
+    sine = 0.5 * math.sqrt(
+        (D[2, 1] - D[1, 2]) ** 2 + (D[0, 2] - D[2, 0]) ** 2 + (D[1, 0] - D[0, 1]) ** 2
+    )
+    return math.atan2(sine, 0.5 * (D[0, 0] + D[1, 1] + D[2, 2] - 1.0))
 
 
 def _pitch_roll(R: np.ndarray, u: np.ndarray) -> tuple[float, float]:
@@ -235,6 +271,10 @@ class RhinoXRSolver(AnalyticSolver):
 
     # -- the closed form ------------------------------------------------------------------------
     def closed_form(self, target: Target, q_ref: np.ndarray) -> ClosedForm:
+        # Huge angles are wrapped first: the geometry below forms θ234 = pitch − π/2, which in
+        # floating point is pitch itself once |pitch| ≫ 1 (10³⁰⁸ missed the tool by 0.29 m).
+        if target.pitch is not None or target.roll is not None:
+            target = replace(target, pitch=_wrapped(target.pitch), roll=_wrapped(target.roll))
         if target.phi is not None:
             raise KinframeError(
                 f"{self.robot.name}: target.phi is for planar robots; give the Rhino "
@@ -329,13 +369,54 @@ class RhinoXRSolver(AnalyticSolver):
                     Branch(self._config(q_ref, angles, theta2, theta3), f"{side}/{name}")
                 )
         details = {"wrist": wrists, "waist_singular": on_axis}
+        built = len(branches) + len(family)
+        goal = pitch_roll_rotation(u, pitch, 0.0 if roll is None else roll)
+        unverified: list[tuple[str, float, float]] = []
+        branches = self._fk_checked(branches, p, goal, roll is not None, unverified)
+        family = self._fk_checked(family, p, goal, roll is not None, unverified)
+        if unverified:
+            details["unverified"] = unverified
         if branches or family:
             return ClosedForm(tuple(branches), family=tuple(family), details=details)
+        if built:
+            _, miss, turn = min(unverified, key=lambda item: (item[1], item[2]))
+            return ClosedForm(
+                reason=f"did not converge: none of the closed form's {built} branch(es) passes "
+                f"its FK check (the best misses the tool point by {miss:.3g} m and the "
+                f"orientation by {turn:.3g} rad)",
+                details=details,
+            )
         return ClosedForm(
             reason="out of reach: the wrist point is outside the shoulder-elbow annulus "
             f"[{abs(dh.a2 - dh.a3):.6g}, {dh.a2 + dh.a3:.6g}] m ({'; '.join(reasons)})",
             details=details,
         )
+
+    def _fk_checked(
+        self,
+        branches: list[Branch],
+        p: np.ndarray,
+        goal: np.ndarray,
+        with_roll: bool,
+        unverified: list[tuple[str, float, float]],
+    ) -> list[Branch]:
+        """The branches whose Pinocchio FK reaches the tool point ``p`` and the rotation
+        ``goal`` (both in the waist-base frame; only its approach axis without a roll); the
+        others are appended to ``unverified`` as (label, miss [m], turn [rad])."""
+        kept = []
+        for branch in branches:
+            reached, R = self._local(self.robot.fk(branch.q, self.frame))
+            miss = math.dist(reached.tolist(), p.tolist())
+            if with_roll:
+                turn = _rotation_angle(goal, R)
+            else:
+                a, b = goal[:, 2], R[:, 2]
+                turn = math.atan2(float(np.linalg.norm(_cross(a, b))), float(a @ b))
+            if miss <= FK_CHECK_POSITION and turn <= FK_CHECK_ORIENTATION:
+                kept.append(branch)
+            else:
+                unverified.append((branch.label, miss, turn))
+        return kept
 
     def _config(
         self, q_ref: np.ndarray, angles: tuple[float, float, float], theta2: float, theta3: float
