@@ -12,6 +12,14 @@ tasks between the world frame and joint space. :class:`RhinoArm` does that on to
 * safety: targets outside the soft limits (the URDF's limits ∩ the calibration's ranges) or
   unreachable are refused before any byte is sent; any error, timeout or KeyboardInterrupt
   while the controller is being driven stops every motor (``Q``) before it reaches the caller;
+* every catchable end of a session sends ``Q`` first: an exception, a normal close, and the
+  stop signals SIGINT, SIGTERM, SIGHUP and SIGQUIT (:data:`STOP_SIGNALS`), which the session
+  turns into exceptions (``KeyboardInterrupt``, :class:`SignalReceived`) while it is open. A
+  signal that arrives while the motors are being stopped or a journal record is being written
+  waits until that is done, so the stop is never cut short and the journal never loses a line;
+* after a ``Q`` cut a move short the counts are estimates, off by up to ``max_outstanding``
+  counts per cut (:meth:`RhinoArm.count_bounds`): until the arm is homed again, joints that move
+  keep that margin from every soft limit (:class:`EstimateMarginError`);
 * nothing is lost: every command, reply and state estimate goes to the session journal
   (:mod:`hardware.journal`).
 
@@ -28,16 +36,25 @@ Example::
 from __future__ import annotations
 
 import os
+import signal
+import threading
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
-from hardware.calibration import JOINTS, Calibration, default_calibration, load_calibration
+from hardware.calibration import (
+    JOINTS,
+    MAX_COUNTS,
+    Calibration,
+    default_calibration,
+    load_calibration,
+)
 from hardware.controller import MarkIIIController, MotionSettings
 from hardware.exceptions import (
+    CalibrationError,
     NotHomedError,
     RhinoError,
     SoftLimitError,
@@ -50,7 +67,15 @@ from hardware.protocol import ProtocolSettings, check_motor
 from kinframe.exceptions import ConfigurationError, UnreachableTargetError
 from kinframe.robot import Robot, load_robot
 
-__all__ = ["GRIP_ACTIONS", "REFUSALS", "ArmState", "RhinoArm"]
+__all__ = [
+    "GRIP_ACTIONS",
+    "REFUSALS",
+    "STOP_SIGNALS",
+    "ArmState",
+    "EstimateMarginError",
+    "RhinoArm",
+    "SignalReceived",
+]
 
 GRIP_ACTIONS = ("open", "close")
 
@@ -60,7 +85,115 @@ REFUSALS: tuple[type[Exception], ...] = (
     UnreachableTargetError,
     NotHomedError,
     ConfigurationError,
+    CalibrationError,
 )
+
+#: The signals an open session catches (where the platform has them): each stops every motor
+#: (``Q``) and closes the journal before the session ends. SIGKILL cannot be caught.
+STOP_SIGNALS: tuple[int, ...] = tuple(
+    getattr(signal, name)
+    for name in ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT")
+    if hasattr(signal, name)
+)
+
+
+class SignalReceived(SystemExit):
+    """SIGTERM, SIGHUP or SIGQUIT ended a session (SIGINT stays a ``KeyboardInterrupt``).
+
+    A :class:`SystemExit` whose code is the shell's convention for a death by signal,
+    128 + the signal number, so that a program left by it exits with that status.
+
+    Attributes:
+        signum: the signal number.
+        name: its name (``"SIGTERM"``).
+    """
+
+    def __init__(self, signum: int) -> None:
+        self.signum = int(signum)
+        self.name = signal.Signals(self.signum).name
+        super().__init__(128 + self.signum)
+
+    def __str__(self) -> str:
+        return f"{self.name} received"
+
+
+def _signal_exception(signum: int) -> BaseException:
+    return KeyboardInterrupt() if signum == signal.SIGINT else SignalReceived(signum)
+
+
+class EstimateMarginError(SoftLimitError):
+    """A target within the margin that estimated counts keep from a soft limit; nothing sent.
+
+    Attributes:
+        violations: one line per joint too near a limit.
+        margins: ``{joint: margin}`` [rad, m] of the joints that move.
+    """
+
+    def __init__(self, violations: Sequence[str], margins: Mapping[str, float], cuts: int):
+        self.violations = list(violations)
+        self.margins = dict(margins)
+        RhinoError.__init__(
+            self,
+            "target too near a soft limit for counts that are estimates, nothing sent: "
+            + "; ".join(self.violations)
+            + f" (a reset cut a move short {cuts} time(s) since homing, so each motor may be "
+            f"off by up to that many times its outstanding steps, and moves keep that margin "
+            f"from every limit; home the arm to move over the full range)",
+        )
+
+
+class _Signals:
+    """The stop signals, turned into exceptions in the main thread while a session is open.
+
+    Used as a context manager it marks a section that a signal must not cut short (a stop, a
+    journal record, the close): a signal arriving inside waits, and is raised when the
+    outermost section ends without an exception of its own.
+    """
+
+    def __init__(self) -> None:
+        self.depth = 0
+        self.pending: int | None = None
+        self.received: list[str] = []
+        self._previous: dict[int, object] = {}
+
+    def install(self) -> None:
+        """Catch the stop signals that still have their default disposition."""
+        if threading.current_thread() is not threading.main_thread():
+            return  # only the main thread may set handlers (and receives the signals)
+        for signum in STOP_SIGNALS:
+            current = signal.getsignal(signum)
+            default = signal.default_int_handler if signum == signal.SIGINT else signal.SIG_DFL
+            # Ignored (nohup) or handled by the program: its choice, left alone.
+            if current is default:
+                self._previous[signum] = signal.signal(signum, self._handle)
+
+    def restore(self) -> None:
+        """Give the signals back their previous handlers."""
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+        self._previous.clear()
+
+    def take_pending(self) -> int | None:
+        signum, self.pending = self.pending, None
+        return signum
+
+    def _handle(self, signum: int, frame: object) -> None:
+        self.received.append(signal.Signals(signum).name)
+        if self.depth:
+            # A termination request outranks an interrupt; either waits for the section.
+            if self.pending is None or self.pending == signal.SIGINT:
+                self.pending = signum
+            return
+        raise _signal_exception(signum)
+
+    def __enter__(self) -> _Signals:
+        self.depth += 1
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.depth -= 1
+        if self.depth == 0 and exc_type is None and self.pending is not None:
+            raise _signal_exception(self.take_pending())
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,6 +207,8 @@ class ArmState:
         T_world_tool: pose of the ``tool`` frame (DH frame 5) in the world frame, 4×4 [m].
         homed: the counts are relative to the home landmarks (else to the power-up position).
         exact: False when a reset cut a move short and some counts are estimates.
+        count_bounds: how far [counts] each motor's count may be from the truth, ``{motor:
+            n}`` (all 0 when exact).
     """
 
     counts: dict[str, int]
@@ -81,6 +216,7 @@ class ArmState:
     T_world_tool: np.ndarray
     homed: bool
     exact: bool
+    count_bounds: dict[str, int] = field(default_factory=dict)
 
     @property
     def position(self) -> np.ndarray:
@@ -102,6 +238,7 @@ class ArmState:
             "T_world_tool": self.T_world_tool.tolist(),
             "homed": self.homed,
             "exact": self.exact,
+            "count_bounds": dict(self.count_bounds),
         }
 
 
@@ -123,6 +260,10 @@ class RhinoArm:
             the jaws close to a stall.
         resume: continue from the last state of a cleanly closed session in ``journal`` (the
             arm must not have moved since); otherwise the arm must be homed before moving.
+        catch_signals: while the session is open, catch the :data:`STOP_SIGNALS` that have
+            their default disposition (in the main thread) so that each stops the motors and
+            closes the journal before the program ends; handlers a program set itself are
+            left alone.
     """
 
     def __init__(
@@ -139,6 +280,7 @@ class RhinoArm:
         gripper_open: float = 0.026,
         gripper_squeeze: int = 20,
         resume: bool = False,
+        catch_signals: bool = True,
     ) -> None:
         self.port = str(port)
         if calibration is None:
@@ -155,12 +297,29 @@ class RhinoArm:
         # Soft limits: the URDF's limits and the calibration's ranges, whichever is tighter.
         self.lower = np.maximum(self.robot.lower, calibration.lower)
         self.upper = np.minimum(self.robot.upper, calibration.upper)
+        units = ("rad",) * (len(JOINTS) - 1) + ("m",)
+        for name, offset, lo, hi, unit in zip(
+            JOINTS, calibration.offsets, self.lower, self.upper, units, strict=True
+        ):
+            # Homing leaves every joint at its offset: it must be a posture within the limits.
+            if not lo <= offset <= hi:
+                raise CalibrationError(
+                    f"{name}: the offset {offset:.6g} {unit} is outside the soft limits "
+                    f"[{lo:.6g}, {hi:.6g}] {unit} (the robot model's limits ∩ the calibration "
+                    f"range)",
+                    calibration.source,
+                )
         if not self.lower[-1] <= gripper_open <= self.upper[-1]:
             raise RhinoError(
                 f"gripper_open {gripper_open} m is outside the gripper's range "
                 f"[{self.lower[-1]:g}, {self.upper[-1]:g}] m"
             )
         self.gripper_open = float(gripper_open)
+        if isinstance(gripper_squeeze, bool) or not 0 <= int(gripper_squeeze) <= 80:
+            raise RhinoError(
+                f"gripper_squeeze must be 0..80 counts (the gripper's whole travel is about "
+                f"70–80 counts), got {gripper_squeeze!r}"
+            )
         self.gripper_squeeze = int(gripper_squeeze)
         self.link_settings = link or LinkSettings()
         self.protocol = protocol or ProtocolSettings()
@@ -176,12 +335,28 @@ class RhinoArm:
         self._homed = False
         self._handled: BaseException | None = None
         self._solver = None
+        self.catch_signals = bool(catch_signals)
+        self._signals = _Signals()
+        # The journal's count of commands sent, right after the last Q (None: no Q yet):
+        # nothing sent since means every motor is already stopped.
+        self._stop_mark: int | None = None
+        self._stop_failed = False
+        # Resets that cut each motor's move short since it was homed (its count's error bound
+        # is that many times max_outstanding).
+        self._cuts: dict[str, int] = dict.fromkeys(calibration.motors, 0)
 
     # -- lifetime -------------------------------------------------------------------------------
     def open(self) -> RhinoArm:
-        """Open the link, reset the controller (``Q``, flush) and start the journal."""
+        """Open the link, reset the controller (``Q``, flush) and start the journal.
+
+        From here until :meth:`close`, the stop signals are caught (``catch_signals``).
+        """
         resumed = self._resume_counts() if self.resume else None
         self.journal = Journal(self.journal_path)
+        self._signals = _Signals()
+        self.journal.guard = self._signals  # a signal never cuts a record in two
+        if self.catch_signals:
+            self._signals.install()
         self.journal.record(
             "open",
             port=self.port,
@@ -196,43 +371,78 @@ class RhinoArm:
         self._link = RhinoLink(self.port, self.link_settings, self.journal)
         try:
             self._link.open()
-        except RhinoError as exc:
+        except BaseException as exc:
             self.journal.record(
                 "error", operation="open", type=type(exc).__name__, message=str(exc)
             )
-            self.journal.close()
+            self._close(exc)
             raise
         self._controller = MarkIIIController(self._link, self.protocol, self.motion, self.journal)
         try:
             with self._guard("connect"):
-                self._controller.reset()
+                self._send_stop()
                 if resumed is not None:
                     self._controller.set_positions(resumed)
                     self._homed = True
-        except BaseException:
-            self.close()  # __exit__ does not run when __enter__ fails
+        except BaseException as exc:
+            self._close(exc)  # __exit__ does not run when __enter__ fails
             raise
         self._record_state()
         return self
 
     def close(self) -> None:
-        """End the session: record the last state and close the link and the journal."""
-        if self._controller is not None:
-            controller = self._controller
-            clean = self._handled is None and all(
-                controller.is_idle(m) and controller.is_exact(m) for m in self.calibration.motors
-            )
-            self.journal.record(
-                "close",
-                clean=clean,
-                homed=self._homed,
-                counts=controller.positions(self.calibration.motors),
-            )
-        if self._link is not None:
-            self._link.close()
-        self._link = None
-        self._controller = None
-        self.journal.close()
+        """End the session: stop every motor (``Q``, unless nothing was sent since the last
+        one), record the last state, close the link and the journal, and give the stop
+        signals back their handlers. A stop signal received meanwhile is raised here."""
+        self._close(None)
+
+    def _close(self, ending: BaseException | None) -> None:
+        signals = self._signals
+        signals.depth += 1  # nothing cuts the close short; a signal waits for its end
+        try:
+            if self._controller is not None:
+                controller = self._controller
+                stopped = True
+                if self._stop_mark != self.journal.sends and not self._stop_failed:
+                    # A normal end too: whatever may still be queued must not run on alone.
+                    try:
+                        self._send_stop()
+                        self.journal.record("event", what="stop_all", at="close")
+                    except RhinoError as exc:
+                        stopped = False
+                        self.journal.record("stop", ok=False, error=str(exc))
+                # A refused target (the exception ending a `with` block) sent nothing: clean.
+                clean = (
+                    stopped
+                    and self._handled is None
+                    and all(
+                        controller.is_idle(m) and controller.is_exact(m)
+                        for m in self.calibration.motors
+                    )
+                )
+                extra = {"signals": list(signals.received)} if signals.received else {}
+                self.journal.record(
+                    "close",
+                    clean=clean,
+                    homed=self._homed,
+                    counts=controller.positions(self.calibration.motors),
+                    **extra,
+                )
+        finally:
+            try:
+                if self._link is not None:
+                    self._link.close()
+                self._link = None
+                self._controller = None
+                self.journal.close()
+            finally:
+                signals.restore()
+                signals.depth -= 1
+        pending = signals.take_pending()
+        if pending is not None and ending is None:
+            # Received while closing a session that was ending normally: it ends the program
+            # now, as it would have without the session.
+            raise _signal_exception(pending)
 
     def __enter__(self) -> RhinoArm:
         return self.open()
@@ -245,11 +455,14 @@ class RhinoArm:
                 and not isinstance(exc, REFUSALS)
                 and self._controller is not None
             ):
-                # An error in the caller's code inside the session: stop everything too. (A
-                # refused target sent nothing and left every motor idle: nothing to stop.)
+                # An error in the caller's code inside the session (or a stop signal between
+                # two commands): stop everything too. (A refused target sent nothing and left
+                # every motor idle: nothing to stop.)
                 self._abort("session", exc)
-        finally:
-            self.close()
+        except BaseException as failure:
+            self._close(failure)
+            raise
+        self._close(exc)
 
     # -- safety ---------------------------------------------------------------------------------
     @contextmanager
@@ -263,19 +476,48 @@ class RhinoArm:
             raise
 
     def _abort(self, operation: str, exc: BaseException) -> None:
-        self._handled = exc
-        self.journal.record("error", operation=operation, type=type(exc).__name__, message=str(exc))
-        controller = self._controller
-        if controller is None:
-            return
+        # A second signal (or the first, arriving now) must not cut the stop short: it is
+        # raised once the motors are stopped and the stop is journaled.
+        with self._signals:
+            self._handled = exc
+            self.journal.record(
+                "error", operation=operation, type=type(exc).__name__, message=str(exc)
+            )
+            controller = self._controller
+            if controller is None:
+                return
+            if self._stop_mark == self.journal.sends:
+                # Nothing was sent since the last Q: every motor is stopped already.
+                self.journal.record(
+                    "stop",
+                    ok=True,
+                    counts=controller.positions(self.calibration.motors),
+                    already=True,
+                )
+                return
+            try:
+                self._send_stop()
+            except RhinoError as stop_error:
+                self.journal.record("stop", ok=False, error=str(stop_error))
+                failure = StopFailedError(exc, stop_error)
+                self._handled = failure
+                raise failure from exc
+            self.journal.record(
+                "stop", ok=True, counts=controller.positions(self.calibration.motors)
+            )
+
+    def _send_stop(self) -> None:
+        """``Q``: every motor stops; motors it cut short widen their counts' error bound."""
+        controller = self._require_open()
+        moving = [m for m in self.calibration.motors if not controller.is_idle(m)]
         try:
             controller.reset()
-        except RhinoError as stop_error:
-            self.journal.record("stop", ok=False, error=str(stop_error))
-            failure = StopFailedError(exc, stop_error)
-            self._handled = failure
-            raise failure from exc
-        self.journal.record("stop", ok=True, counts=controller.positions(self.calibration.motors))
+        except RhinoError:
+            self._stop_failed = True
+            raise
+        self._stop_mark = self.journal.sends
+        for motor in moving:
+            self._cuts[motor] += 1
 
     def _require_open(self) -> MarkIIIController:
         if self._controller is None:
@@ -313,6 +555,22 @@ class RhinoArm:
                     controller.read_outstanding(motor)
         return self._record_state()
 
+    def count_bounds(self) -> dict[str, int]:
+        """How far [counts] each motor's host-kept count may be from the truth, ``{motor: n}``.
+
+        A ``Q`` that cuts a move short stops the motor somewhere within the steps last read
+        outstanding, at most ``motion.max_outstanding``; each such cut since the motor was
+        homed adds that bound. 0 for a motor whose count is exact.
+        """
+        controller = self._require_open()
+        bounds = {}
+        for motor in self.calibration.motors:
+            cuts = self._cuts[motor]
+            if not controller.is_exact(motor):
+                cuts = max(cuts, 1)  # cut short by a reset this session did not make itself
+            bounds[motor] = cuts * self.motion.max_outstanding
+        return bounds
+
     def _estimate(self) -> ArmState:
         controller = self._require_open()
         counts = controller.positions(self.calibration.motors)
@@ -323,6 +581,7 @@ class RhinoArm:
             T_world_tool=self.robot.fk(q, "tool").copy(),
             homed=self._homed,
             exact=all(controller.is_exact(m) for m in self.calibration.motors),
+            count_bounds=self.count_bounds(),
         )
 
     def _record_state(self) -> ArmState:
@@ -357,6 +616,7 @@ class RhinoArm:
             report = home_arm(controller, self.calibration, self.homing_settings, self.journal)
             self._homed = True
             self._handled = None  # every position is exact again
+            self._cuts = dict.fromkeys(self.calibration.motors, 0)
         self._record_state()
         return report
 
@@ -374,18 +634,67 @@ class RhinoArm:
         if values.shape == (len(JOINTS) - 1,):
             values = np.append(values, self._estimate().q[-1])
         q = self.robot.check_q(values)
-        units = ["rad"] * (len(JOINTS) - 1) + ["m"]
-        violations = [
-            f"{name}={v:.6g} not in [{lo:.6g}, {hi:.6g}] {unit}"
-            for name, v, lo, hi, unit in zip(JOINTS, q, self.lower, self.upper, units, strict=True)
-            if not lo - 1e-12 <= v <= hi + 1e-12
-        ]
+        violations = self._violations(q, self.lower, self.upper)
         if violations:
             self.journal.record(
                 "event", what="refused", reason="soft limits", q=q, violations=violations
             )
             raise SoftLimitError(violations)
+        lower, upper, margins = self._estimate_limits(q)
+        violations = self._violations(q, lower, upper)
+        if violations:
+            self.journal.record(
+                "event",
+                what="refused",
+                reason="estimate margin",
+                q=q,
+                violations=violations,
+                count_bounds=self.count_bounds(),
+            )
+            cuts = max(self._cuts.values(), default=0) or 1
+            raise EstimateMarginError(violations, margins, cuts)
         return q
+
+    @staticmethod
+    def _violations(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> list[str]:
+        units = ["rad"] * (len(JOINTS) - 1) + ["m"]
+        return [
+            f"{name}={v:.6g} not in [{lo:.6g}, {hi:.6g}] {unit}"
+            for name, v, lo, hi, unit in zip(JOINTS, q, lower, upper, units, strict=True)
+            if not lo - 1e-12 <= v <= hi + 1e-12
+        ]
+
+    def _estimate_limits(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
+        """The soft limits a move to ``q`` must keep while the counts are estimates.
+
+        Each joint that moves keeps, from both of its limits, the joint error the motors' count
+        bounds allow (:meth:`count_bounds` through the calibration); a joint that keeps its
+        value is where it already is and is not narrowed. Returns (lower, upper, {joint:
+        margin} of the joints narrowed).
+        """
+        bounds = self.count_bounds()
+        if not any(bounds.values()):
+            return self.lower, self.upper, {}
+        margin = self.calibration.q_margin(bounds)
+        moving = np.abs(q - self._estimate().q) > 1e-12
+        margin = np.where(moving, margin, 0.0)
+        narrowed = {n: float(m) for n, m in zip(JOINTS, margin, strict=True) if m > 0}
+        return self.lower + margin, self.upper - margin, narrowed
+
+    def _targets(self, q: np.ndarray) -> dict[str, int]:
+        """Motor counts for ``q``, checked to map back onto it (a calibration fault sends
+        nothing)."""
+        targets = self.calibration.counts_by_motor(q)
+        back = self.calibration.counts_to_q(targets)
+        # Rounding to whole counts moves a joint by half a count of each motor it involves.
+        allowed = 0.5 * self.calibration.q_margin(dict.fromkeys(targets, 1)) + 1e-9
+        if np.any(np.abs(back - q) > allowed):
+            raise CalibrationError(
+                f"the counts {targets} do not map back onto the target (a calibration fault); "
+                f"nothing sent",
+                self.calibration.source,
+            )
+        return targets
 
     def move_joints(self, q_target: Sequence[float], timeout: float | None = None) -> ArmState:
         """Move to joint values (waist..wrist_roll [rad], optional gripper [m]) and wait.
@@ -405,7 +714,7 @@ class RhinoArm:
         """
         q = self.check_target(q_target)
         self._require_homed()
-        targets = self.calibration.counts_by_motor(q)
+        targets = self._targets(q)
         self.journal.record("event", what="move", q=q, targets=targets)
         with self._guard("move") as controller:
             controller.run(targets, timeout)
@@ -441,15 +750,26 @@ class RhinoArm:
                 reason=result.reason or "out of reach",
             )
         candidates = []
+        narrowed = False
         for solution in result.solutions:
             q = np.asarray(solution, dtype=float).reshape(-1).copy()
             q[-1] = q_now[-1]  # the gripper keeps its opening
-            if np.all(q >= self.lower - 1e-12) and np.all(q <= self.upper + 1e-12):
-                candidates.append(q)
+            if self._violations(q, self.lower, self.upper):
+                continue
+            lower, upper, _ = self._estimate_limits(q)
+            if self._violations(q, lower, upper):
+                narrowed = True
+                continue
+            candidates.append(q)
         if not candidates:
             self.journal.record("event", what="refused", reason="soft limits", target=[x, y, z])
+            why = (
+                " (narrowed by the margin estimated counts keep until the arm is homed again)"
+                if narrowed
+                else ""
+            )
             raise UnreachableTargetError(
-                f"{where}: every IK solution is outside the soft limits; nothing sent",
+                f"{where}: every IK solution is outside the soft limits{why}; nothing sent",
                 reason="outside joint limits",
             )
         # The branch nearest the current posture moves the arm least.
@@ -525,8 +845,8 @@ class RhinoArm:
 
     def stop_all(self) -> ArmState:
         """``Q``: reset the controller, stopping every motor at once."""
-        with self._guard("stop_all") as controller:
-            controller.reset()
+        with self._guard("stop_all"):
+            self._send_stop()
         self.journal.record("event", what="stop_all")
         return self._record_state()
 
@@ -550,7 +870,16 @@ class RhinoArm:
                 f"cannot resume from {path}: its last session drove {opened[-1].get('port')}, "
                 f"not {self.port}; home the arm instead"
             )
-        return {m: int(c) for m, c in last["counts"].items()}
+        counts = last["counts"]
+        if not isinstance(counts, Mapping) or not all(
+            isinstance(c, int) and not isinstance(c, bool) and abs(c) <= MAX_COUNTS
+            for c in counts.values()
+        ):
+            raise RhinoError(
+                f"cannot resume from {path}: its last counts {counts!r} are not whole counts "
+                f"within ±{MAX_COUNTS}; home the arm instead"
+            )
+        return {m: int(c) for m, c in counts.items()}
 
 
 def _plain(settings: object) -> dict:

@@ -11,6 +11,21 @@ and ``q0`` the joint values at the home landmark (the offsets)::
 Counts are host-kept motor positions, zero at the middle of each home switch's band (the
 gripper: a fixed opening from its closed stall, see :mod:`hardware.homing`).
 
+**Plausible values only.** A calibration drives the arm: a 10× typo in a scale, or an offset
+outside the joint's range, sends it past its limits. Every value is checked against a
+documented range and a file outside it is refused in one line naming the file, the key, the
+value and the range allowed:
+
+* counts per degree (per mm for the gripper) within :data:`COUNTS_TOLERANCE` of PROTOCOL.md's
+  value for the joint's gear train, on a Mark III (:data:`DEFAULT_COUNTS`) or a Mark IV
+  (:data:`MARK_IV_COUNTS`, four times finer): ±10 % for the geared joints, whose counts are
+  known within a few percent, ±25 % for the gripper, whose counts per mm are an estimate;
+* offsets within the joint's range (homing leaves the joint at its offset);
+* coupling: a diagonal of ones (each joint's own scale is its counts per degree) and
+  off-diagonal entries within ±:data:`MAX_COUPLING`;
+* every count computed stays within ±:data:`MAX_COUNTS` (and is finite): a target beyond it is
+  refused before any byte is sent, instead of wrapping around an int64.
+
 File format (JSON, or TOML with the same keys); every key is optional and defaults to the XR-3
 values of PROTOCOL.md and the limits of ``urdf/rhino_xr.urdf``::
 
@@ -42,13 +57,18 @@ from hardware.exceptions import CalibrationError
 from hardware.protocol import MOTORS
 
 __all__ = [
+    "COUNTS_TOLERANCE",
     "DEFAULT_COUNTS",
     "FORMAT",
     "JOINTS",
+    "MARK_IV_COUNTS",
+    "MAX_COUNTS",
+    "MAX_COUPLING",
     "Calibration",
     "JointCalibration",
     "default_calibration",
     "load_calibration",
+    "plausible_scales",
 ]
 
 FORMAT = "kinframe-rhino-calibration/1"
@@ -66,6 +86,34 @@ DEFAULT_COUNTS: dict[str, tuple[str, float]] = {
     "wrist_roll": ("B", 3.2),
     "gripper": ("A", 2.5),
 }
+#: The same on a Mark IV, which counts four times finer (PROTOCOL.md: B 12.8, C/D/E 34.9,
+#: F 17.5 counts per degree; the gripper four times its Mark III estimate).
+MARK_IV_COUNTS: dict[str, float] = {
+    "waist": 17.5,
+    "shoulder": 34.9,
+    "elbow": 34.9,
+    "wrist_pitch": 34.9,
+    "wrist_roll": 12.8,
+    "gripper": 10.0,
+}
+#: Relative distance from a documented scale that a calibration may hold: the gear trains'
+#: counts are known within a few percent (±10 %); the gripper's counts per mm are an estimate
+#: from "about 70–80 counts of travel" (±25 %).
+COUNTS_TOLERANCE: dict[str, float] = {
+    "waist": 0.10,
+    "shoulder": 0.10,
+    "elbow": 0.10,
+    "wrist_pitch": 0.10,
+    "wrist_roll": 0.10,
+    "gripper": 0.25,
+}
+#: Largest magnitude of an off-diagonal coupling entry (1: a chain drive passing a joint turns
+#: the next one by that joint's whole angle).
+MAX_COUPLING = 1.0
+#: Largest host-kept motor position [counts] the driver computes or accepts. Every joint's
+#: whole range lies well within it at any plausible scale (the widest, the elbow's 4.72 rad on
+#: a Mark IV at +10 %, is about 10,400 counts); beyond it a target is refused, never wrapped.
+MAX_COUNTS = 32767
 #: Gripper opening at its home [m]: homing opens it 10 counts from the closed stall.
 DEFAULT_GRIPPER_OFFSET = 10 / 2.5 / 1000.0
 
@@ -205,14 +253,48 @@ class Calibration:
         c = self._vector(counts)
         return self._offsets + self._inverse @ (c / self._scale)
 
+    def q_margin(self, count_bounds: Sequence[float] | Mapping[str, float]) -> np.ndarray:
+        """How far [rad, m] each joint may be from its estimate when each motor's count may be
+        off by up to ``count_bounds`` counts (joint-order vector or ``{motor: n}``).
+
+        ``|C⁻¹ K⁻¹| · bounds``, entry by entry: through a coupling one motor's error reaches
+        several joints.
+        """
+        b = np.abs(self._vector(count_bounds))
+        return np.abs(self._inverse / self._scale[np.newaxis, :]) @ b
+
     def q_to_counts(self, q: Sequence[float]) -> np.ndarray:
-        """Motor counts (integers, rounded to the nearest count) for joint values ``q``."""
+        """Motor counts (integers, rounded to the nearest count) for joint values ``q``.
+
+        Raises:
+            CalibrationError: wrong size, or a count that is not finite or beyond
+                ±:data:`MAX_COUNTS` (never wrapped around an integer type).
+        """
         q = np.asarray(q, dtype=float).reshape(-1)
         if q.shape != (len(self.joints),):
             raise CalibrationError(
                 f"expected {len(self.joints)} joint values ({', '.join(JOINTS)}), got {q.shape[0]}"
             )
-        exact = self._scale * (self.coupling @ (q - self._offsets))
+        if not np.all(np.isfinite(q)):
+            raise CalibrationError(
+                f"joint values must be finite, got {', '.join(f'{v:.6g}' for v in q)}; "
+                f"nothing sent",
+                self.source,
+            )
+        with np.errstate(over="ignore", invalid="ignore"):
+            exact = self._scale * (self.coupling @ (q - self._offsets))
+        beyond = [
+            f"{m}={c:.6g}"
+            for m, c in zip(self.motors, exact, strict=True)
+            if not abs(c) <= MAX_COUNTS  # also catches a NaN (inf − inf)
+        ]
+        if beyond:
+            raise CalibrationError(
+                f"joint values {', '.join(f'{v:.6g}' for v in q)} give motor counts "
+                f"{', '.join(beyond)}, beyond the ±{MAX_COUNTS} counts the driver handles; "
+                f"nothing sent",
+                self.source,
+            )
         return np.rint(exact).astype(np.int64)
 
     def counts_by_motor(self, q: Sequence[float]) -> dict[str, int]:
@@ -418,6 +500,8 @@ def _check_joint(
             f"(use sign = -1 to reverse a joint)",
             source,
         )
+    if j.joint in DEFAULT_COUNTS:
+        _check_scale(j, source)
     if isinstance(j.sign, bool) or j.sign not in (1, -1):
         raise CalibrationError(f"{j.joint}.sign must be 1 or -1, got {j.sign!r}", source)
     if not math.isfinite(j.offset):
@@ -426,6 +510,14 @@ def _check_joint(
         raise CalibrationError(
             f"{j.joint}: the range [{j.lower:g}, {j.upper:g}] is empty (lower < upper)", source
         )
+    if not j.lower <= j.offset <= j.upper:
+        key, unit = ("offset_m", "m") if j.prismatic else ("offset_rad", "rad")
+        raise CalibrationError(
+            f"{j.joint}.{key} = {j.offset:.6g} {unit} is outside the joint's range "
+            f"[{j.lower:.6g}, {j.upper:.6g}] {unit} (homing leaves the joint at its offset); "
+            f"allowed: a value in that range",
+            source,
+        )
     if urdf is not None and (j.lower < urdf.lower - 1e-9 or j.upper > urdf.upper + 1e-9):
         unit = "m" if j.prismatic else "rad"
         raise CalibrationError(
@@ -433,6 +525,38 @@ def _check_joint(
             f"[{urdf.lower:g}, {urdf.upper:g}] {unit}; narrow it (or change urdf/rhino_xr.urdf)",
             source,
         )
+
+
+def plausible_scales(joint: str) -> list[tuple[str, float, float, float]]:
+    """The counts per degree (per mm for the gripper) a calibration may give ``joint``:
+    ``[(controller, documented, low, high), ...]`` for the Mark III and the Mark IV."""
+    tolerance = COUNTS_TOLERANCE[joint]
+    return [
+        (name, value, value * (1.0 - tolerance), value * (1.0 + tolerance))
+        for name, value in (
+            ("Mark III", DEFAULT_COUNTS[joint][1]),
+            ("Mark IV", MARK_IV_COUNTS[joint]),
+        )
+    ]
+
+
+def _check_scale(j: JointCalibration, source: str | None) -> None:
+    key = "counts_per_mm" if j.prismatic else "counts_per_degree"
+    value = j.counts_per_mm if j.prismatic else j.counts_per_degree
+    ranges = plausible_scales(j.joint)
+    # A relative tolerance on the documented value: rounding in a saved file stays inside it.
+    if any(low * (1 - 1e-12) <= value <= high * (1 + 1e-12) for _, _, low, high in ranges):
+        return
+    percent = f"{COUNTS_TOLERANCE[j.joint]:.0%}"
+    allowed = " or ".join(
+        f"[{low:.4g}, {high:.4g}] ({name}: {documented:g} ± {percent})"
+        for name, documented, low, high in ranges
+    )
+    raise CalibrationError(
+        f"{j.joint}.{key} = {value:.6g} is outside the plausible range {allowed} "
+        f"(PROTOCOL.md's counts; a typo?)",
+        source,
+    )
 
 
 def _coupling_from_entry(value: Any, n: int, source: str | None) -> np.ndarray:
@@ -460,6 +584,22 @@ def _check_coupling(C: Any, n: int, source: str | None) -> np.ndarray:
         )
     if not np.all(np.isfinite(C)):
         raise CalibrationError("coupling entries must be finite", source)
+    diagonal = np.diag(C)
+    if np.any(np.abs(diagonal - 1.0) > 1e-12):
+        i = int(np.argmax(np.abs(diagonal - 1.0)))
+        raise CalibrationError(
+            f"coupling[{i}][{i}] = {diagonal[i]:.6g} must be 1 (each joint's own scale is its "
+            f"counts per degree; put a scale there, not in the coupling)",
+            source,
+        )
+    off = np.abs(C - np.diag(diagonal))
+    if np.any(off > MAX_COUPLING):
+        i, k = np.unravel_index(int(np.argmax(off)), off.shape)
+        raise CalibrationError(
+            f"coupling[{i}][{k}] = {C[i, k]:.6g} is outside the plausible range "
+            f"[{-MAX_COUPLING:g}, {MAX_COUPLING:g}] of an off-diagonal entry",
+            source,
+        )
     if np.linalg.cond(C) > 1e8:
         raise CalibrationError(
             f"coupling matrix is singular (condition number {np.linalg.cond(C):.3g}): "

@@ -10,6 +10,10 @@ folder) by default, unless ``--no-journal``; ``replay`` turns its last session i
 trajectory for ``kinframe view``. Errors are
 :class:`~kinframe.KinframeError` subclasses: kinframe's ``main`` prints them as one line and
 exits non-zero.
+
+A command that drives the arm ends on SIGINT, SIGTERM, SIGHUP or SIGQUIT only after every motor
+is stopped (``Q``) and the journal is closed, with exit status 128 + the signal number (130 for
+Ctrl-C) and one line on stderr.
 """
 
 from __future__ import annotations
@@ -172,7 +176,7 @@ def _common_parser() -> argparse.ArgumentParser:
 # -- sessions ----------------------------------------------------------------------------------
 @contextmanager
 def _open_arm(args: argparse.Namespace) -> Iterator:
-    from hardware.arm import RhinoArm
+    from hardware.arm import RhinoArm, SignalReceived
     from hardware.controller import MotionSettings
     from hardware.emulator.process import EmulatorProcess
     from hardware.link import LinkSettings
@@ -204,18 +208,31 @@ def _open_arm(args: argparse.Namespace) -> Iterator:
             port = args.port
         if journal is not None:
             _note(args, f"journal: {journal} (appended)")
-        with RhinoArm(
-            port,
-            calibration=args.calibration,
-            journal=journal,
-            link=link,
-            motion=motion,
-            resume=args.resume,
-        ) as arm:
-            yield arm
+        try:
+            with RhinoArm(
+                port,
+                calibration=args.calibration,
+                journal=journal,
+                link=link,
+                motion=motion,
+                resume=args.resume,
+            ) as arm:
+                yield arm
+        except SignalReceived as exc:
+            kept = f"; journal {journal}" if journal is not None else ""
+            _last_words(f"kinframe: {exc}: every motor stopped (Q){kept}")
+            raise  # a SystemExit: the status is 128 + the signal number
     finally:
         if emulator is not None:
             emulator.stop()
+
+
+def _last_words(text: str) -> None:
+    """One line on stderr, if there still is one (SIGHUP: the terminal may be gone)."""
+    try:
+        print(text, file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
 
 
 def _journal_path(args: argparse.Namespace) -> str | None:
@@ -264,7 +281,11 @@ def _print_state(state, args: argparse.Namespace, extra: dict | None = None) -> 
     counts = " ".join(f"{m}={n}" for m, n in state.counts.items())
     print(f"counts: {counts}" + ("" if state.homed else "  (NOT homed: from power-up)"))
     if not state.exact:
-        print("  some counts are estimates (a reset cut a move short): home the arm")
+        off = " ".join(f"{m}=±{n}" for m, n in state.count_bounds.items() if n)
+        print(
+            f"  some counts are estimates (a reset cut a move short; off by up to {off}): "
+            f"moves keep that margin from every limit until the arm is homed"
+        )
     joints = ", ".join(f"{name} {value:.4f}" for name, value in state.joints.items())
     print(f"joints [rad, gripper m]: {joints}")
     print(f"tool position [m]: {fmt_vector(state.position, 4)}")

@@ -10,7 +10,16 @@ has steps of one direction outstanding, except for the instant of :meth:`~MarkII
 
 Moves larger than one command's range, or than the controller's outstanding-step budget, are
 fed in chunks by :meth:`~MarkIIIController.run`, topping up as the registers drain.
-"""
+
+**What the host vouches for.** A register only drains, so a reading above what can be
+outstanding is a garbled reply and is asked again. That bound is the largest of the last
+``bound_reads`` readings (each raised by the steps sent since): one plausible but too-low
+garble cannot lower it and shut every later true reading out. The positions are *exact* only
+while nothing the host did not cause can have touched the controller: unexpected bytes on the
+line (a reset's reply, another host) make every position an estimate
+(:meth:`~MarkIIIController.is_exact` False, the reason in
+:attr:`~MarkIIIController.disturbances`) until the arm is homed again; a register that keeps
+reading above the bound ends the operation with a link error (and a stop)."""
 
 from __future__ import annotations
 
@@ -18,7 +27,13 @@ import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
-from hardware.exceptions import MotionTimeoutError, ReplyError, RhinoError, StallError
+from hardware.exceptions import (
+    MotionTimeoutError,
+    ReplyError,
+    RhinoError,
+    RhinoLinkError,
+    StallError,
+)
 from hardware.journal import Journal
 from hardware.link import RhinoLink
 from hardware.protocol import (
@@ -37,6 +52,10 @@ from hardware.protocol import (
 
 __all__ = ["MarkIIIController", "MotionSettings", "RunResult"]
 
+#: Identical readings in a row that confirm a stalled register's steps before they are
+#: cancelled.
+CONSISTENT_READS = 3
+
 
 @dataclass(frozen=True)
 class MotionSettings:
@@ -51,6 +70,10 @@ class MotionSettings:
         stall_time: a motor whose register has not drained for this long is stalled [s].
         idle_reads: consecutive zero readings that confirm a motor has finished (a garbled
             reply reading as zero must not end a move early).
+        bound_reads: readings the register bound is taken over (at least 2): a reading is
+            plausible up to the largest of the last ``bound_reads`` readings plus the steps
+            sent since, so no single garbled reading lowers the bound (and with it the room
+            for top-ups, or what counts as progress against a stall).
         nominal_rate: steps per second assumed to size default move timeouts [steps/s].
         timeout_factor: default timeout = factor × (largest move / nominal rate) + margin.
         timeout_margin: fixed part of the default timeout [s].
@@ -61,6 +84,7 @@ class MotionSettings:
     poll_interval: float = 0.02
     stall_time: float = 0.5
     idle_reads: int = 2
+    bound_reads: int = 5
     nominal_rate: float = 150.0
     timeout_factor: float = 3.0
     timeout_margin: float = 2.0
@@ -77,6 +101,11 @@ class MotionSettings:
             raise RhinoError("poll_interval must be ≥ 0 s and stall_time > 0 s")
         if self.idle_reads < 1:
             raise RhinoError(f"idle_reads must be at least 1, got {self.idle_reads}")
+        if self.bound_reads < 2:
+            raise RhinoError(
+                f"bound_reads must be at least 2 (one reading must not move the bound), "
+                f"got {self.bound_reads}"
+            )
         if not self.nominal_rate > 0 or self.timeout_factor <= 0 or self.timeout_margin < 0:
             raise RhinoError("nominal_rate and timeout_factor must be > 0, timeout_margin ≥ 0")
 
@@ -103,19 +132,42 @@ class RunResult:
 class _Motor:
     """Host-side bookkeeping of one motor (mutable, private to the controller)."""
 
-    __slots__ = ("commanded", "direction", "exact", "idle", "outstanding", "slack")
+    __slots__ = ("commanded", "direction", "exact", "idle", "outstanding", "recent", "slack")
 
-    def __init__(self) -> None:
+    def __init__(self, bound_reads: int) -> None:
         self.commanded = 0  # sum of the steps sent since the zero [counts]
         self.outstanding = 0  # signed estimate of the steps not yet done
         self.direction = 0  # sign of the pending motion
         self.idle = True  # register confirmed at zero and nothing sent since
-        self.exact = True  # False after a reset cut a move short
+        self.exact = True  # False after a reset cut a move short, or a disturbance
         self.slack = 0  # extra steps a reading may show (the instant after a stop)
+        # The last readings (magnitudes), each raised by the steps sent since it was taken.
+        self.recent = [0] * bound_reads
 
     @property
     def position(self) -> int:
         return self.commanded - self.outstanding
+
+    @property
+    def bound(self) -> int:
+        """Most steps that can be outstanding, as far as the readings vouch for."""
+        return max(self.recent)
+
+    @property
+    def level(self) -> int:
+        """The median of the last three readings: one garbled reading does not move it."""
+        last = sorted(self.recent[-3:])
+        return last[len(last) // 2]
+
+    def sent(self, steps: int) -> None:
+        self.recent = [r + abs(steps) for r in self.recent]
+
+    def read(self, magnitude: int) -> None:
+        self.recent = [*self.recent[1:], magnitude]
+
+    def settle(self) -> None:
+        """The register is known to be zero (confirmed, or after a reset)."""
+        self.recent = [0] * len(self.recent)
 
 
 class MarkIIIController:
@@ -139,8 +191,10 @@ class MarkIIIController:
         self.protocol = protocol or ProtocolSettings()
         self.motion = motion or MotionSettings()
         self.journal = journal or link.journal
-        self._motors = {m: _Motor() for m in MOTORS}
+        self._motors = {m: _Motor(self.motion.bound_reads) for m in MOTORS}
         self.commands = 0
+        self._disturbances: list[str] = []
+        self._link_seen = 0
 
     # -- host-kept positions --------------------------------------------------------------------
     def position(self, motor: str) -> int:
@@ -156,8 +210,30 @@ class MarkIIIController:
         return self._motors[check_motor(motor)].idle
 
     def is_exact(self, motor: str) -> bool:
-        """False when a reset stopped the motor mid-move (its position is then an estimate)."""
+        """False when the position is an estimate: a reset stopped the motor mid-move, or
+        something the host did not cause may have touched the controller since the motor was
+        zeroed (see :attr:`disturbances`)."""
         return self._motors[check_motor(motor)].exact
+
+    @property
+    def disturbances(self) -> tuple[str, ...]:
+        """Why the controller may have done something the host did not ask for, oldest first
+        (unexpected bytes on the line, a register above what can be outstanding)."""
+        self._check_link()
+        return tuple(self._disturbances)
+
+    def _disturbed(self, reason: str) -> None:
+        # Which motor a foreign reset or command touched is unknown: none is vouched for.
+        self._disturbances.append(reason)
+        for state in self._motors.values():
+            state.exact = False
+        self.journal.record("event", what="disturbed", reason=reason)
+
+    def _check_link(self) -> None:
+        seen = getattr(self.link, "disturbances", ())
+        for reason in seen[self._link_seen :]:
+            self._disturbed(reason)
+        self._link_seen = len(seen)
 
     def set_zero(self, motor: str) -> None:
         """Make the motor's current position zero (homing). The motor must be idle."""
@@ -204,18 +280,22 @@ class MarkIIIController:
         self.commands += 1
         state.commanded += steps
         state.outstanding += steps
+        state.sent(steps)
         state.direction = direction
         state.idle = False
 
     def read_outstanding(self, motor: str) -> int:
         """Query ``<M>?``: the signed steps of the motor's move not yet done.
 
-        A reading larger than what was commanded since the last one is an invalid reply (the
-        register only drains) and is retried like a garbled byte.
+        A reading larger than can be outstanding (the register only drains; the bound is the
+        largest of the last ``bound_reads`` readings plus the steps sent since) is an invalid
+        reply and is asked again like a garbled byte, so one bad reading neither moves the
+        bound nor is believed. Readings that stay above it (something else moved the motor)
+        end in :class:`~hardware.exceptions.RhinoLinkError` once the retries are spent.
         """
         motor = check_motor(motor)
         state = self._motors[motor]
-        bound = abs(state.outstanding) + state.slack
+        bound = state.bound + state.slack
         settings = self.protocol
 
         def decode(byte: int) -> int:
@@ -228,12 +308,15 @@ class MarkIIIController:
                 magnitude, sign = value, state.direction
             if magnitude > bound:
                 raise ReplyError(
-                    f"{magnitude} steps outstanding but at most {bound} can be (garbled)"
+                    f"{magnitude} steps outstanding but at most {bound} can be (garbled, or "
+                    f"another host moved the motor)"
                 )
             return sign * magnitude
 
         value = self.link.query(encode_query(motor), decode)
         self.commands += 1
+        self._check_link()
+        state.read(abs(value))
         state.outstanding = value
         return value
 
@@ -242,6 +325,7 @@ class MarkIIIController:
         command = QUERY_SWITCHES_CH if bank == "I" else QUERY_SWITCHES_AB
         closed = self.link.query(command, lambda byte: decode_switches(bank, byte))
         self.commands += 1
+        self._check_link()
         return closed
 
     def switch_closed(self, motor: str) -> bool:
@@ -268,21 +352,29 @@ class MarkIIIController:
             state.idle = True
             state.slack = 0
             state.exact = False
+            state.settle()
         if moving:
             self.journal.record(
                 "event", what="rebase", counts=self.positions(), inexact=sorted(moving)
             )
 
-    def stop(self, motor: str, timeout: float | None = None) -> int:
+    def stop(self, motor: str, timeout: float | None = None, stalled: bool = False) -> int:
         """Stop one motor: read its outstanding steps and send the opposite move (PROTOCOL.md).
 
         Waits until the register reads zero. Returns the host-kept position where it stopped.
+
+        Args:
+            motor: the motor letter.
+            timeout: seconds to wait for the register to read zero.
+            stalled: the motor is stalled, so its register holds still: the steps to cancel
+                are believed only after :data:`CONSISTENT_READS` identical readings. (Cancelling a
+                garbled count would leave a stalled motor pushing, or back it off its stop.)
         """
         motor = check_motor(motor)
         state = self._motors[motor]
         if state.idle:
             return state.position
-        remaining = self.read_outstanding(motor)
+        remaining = self._steady(motor) if stalled else self.read_outstanding(motor)
         if remaining:
             command = encode_move(motor, -remaining, self.protocol)
             # Steps run between the reading and the opposite move make the motor back up a
@@ -292,10 +384,26 @@ class MarkIIIController:
             state.commanded -= remaining
             state.outstanding = 0
             state.slack = self.motion.max_outstanding
+            state.settle()
         self._wait_zero(motor, timeout if timeout is not None else self.motion.default_timeout(0))
         state.slack = 0
         self.journal.record("event", what="stop", motor=motor, at=state.position)
         return state.position
+
+    def _steady(self, motor: str) -> int:
+        """A stalled register, read until :data:`CONSISTENT_READS` readings in a row agree."""
+        confirm = CONSISTENT_READS
+        readings: list[int] = []
+        for _ in range(4 * confirm):
+            readings.append(self.read_outstanding(motor))
+            if len(readings) >= confirm and len(set(readings[-confirm:])) == 1:
+                return readings[-1]
+        raise RhinoLinkError(
+            self.link.port,
+            f"motor {motor} is stalled but its register never read the same value {confirm} "
+            f"times in a row ({readings}); check the cable (a noisy link)",
+            command=f"{motor}?",
+        )
 
     def _wait_zero(self, motor: str, timeout: float) -> None:
         state = self._motors[motor]
@@ -311,6 +419,7 @@ class MarkIIIController:
             time.sleep(self.motion.poll_interval)
         state.idle = True
         state.direction = 0
+        state.settle()
 
     # -- chunked moves --------------------------------------------------------------------------
     def run(
@@ -365,7 +474,9 @@ class MarkIIIController:
                 state = self._motors[motor]
                 rest = to_send[motor]
                 if rest:
-                    room = (budget if rest > 0 else negative_budget) - abs(state.outstanding)
+                    # The bound, not the last reading: a garbled low reading must not let the
+                    # register be filled past what one reply byte can report.
+                    room = (budget if rest > 0 else negative_budget) - state.bound
                     if room >= min(self.motion.top_up, abs(rest)):
                         chunk = min(abs(rest), room, step_max if rest > 0 else -step_min)
                         chunk = chunk if rest > 0 else -chunk
@@ -377,15 +488,18 @@ class MarkIIIController:
             now = time.monotonic()
             for motor in list(active):
                 state = self._motors[motor]
-                before = abs(state.outstanding)
+                # Progress is the median of the last readings going down, not one reading
+                # below the last: a garbled low reading must not hide a stall.
+                before = state.level
                 value = self.read_outstanding(motor)
-                if abs(value) < before or value == 0:
+                if state.level < before or value == 0:
                     progress[motor] = now
                 if value == 0 and to_send[motor] == 0:
                     zeros[motor] += 1
                     if zeros[motor] >= self.motion.idle_reads:
                         state.idle = True
                         state.direction = 0
+                        state.settle()
                         del active[motor]
                     continue
                 zeros[motor] = 0
@@ -396,7 +510,7 @@ class MarkIIIController:
                     )
                     if on_stall == "raise":
                         raise StallError(motor, abs(value), stuck)
-                    self.stop(motor)
+                    self.stop(motor, stalled=True)
                     to_send[motor] = 0
                     stalled.append(motor)
                     del active[motor]

@@ -19,6 +19,7 @@ __all__ = [
     "MotionError",
     "MotionTimeoutError",
     "NotHomedError",
+    "PortInUseError",
     "ReplyError",
     "RhinoError",
     "RhinoLinkError",
@@ -66,6 +67,26 @@ class RhinoLinkError(RhinoError):
         where = f"{port}: " if command is None else f"{port}: command {command!r}: "
         received = f"; received {got}" if got else ""
         super().__init__(f"{where}{problem}{received}")
+
+
+class PortInUseError(RhinoLinkError):
+    """The port is held by another process (another session would reset the arm under it).
+
+    Attributes:
+        pid: the holder's process id, when it could be found (else ``None``).
+        holder: what the holder is and since when, e.g. ``"kinframe rhino session, since
+            2025-01-02 10:00:00"`` (empty when unknown).
+    """
+
+    def __init__(self, port: str, pid: int | None = None, holder: str = ""):
+        self.port = port
+        self.command = None
+        self.got = ""
+        self.pid = pid
+        self.holder = holder
+        who = f"pid {pid}" if pid is not None else "another process"
+        self.problem = f"in use by {who}" + (f" ({holder})" if holder else "")
+        RhinoError.__init__(self, f"port {port} is {self.problem}; stop it first")
 
 
 class CalibrationError(RhinoError):

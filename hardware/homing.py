@@ -10,6 +10,17 @@ waist F), is:
 2. find both edges of the closed band with fine steps;
 3. move to the middle of the band and make it the zero.
 
+One reply byte decides nothing: a garbled switch reply is as likely to read closed as open,
+and a zero set on it is silently wrong. So every switch state is believed only after
+``confirm_reads`` identical readings in a row; every edge is re-verified by stepping back
+across it until the switch closes again and approaching it once more (it must repeat); and the
+band's width must lie in the plausible range [``min_band``, ``max_band``]. PROTOCOL.md gives no
+width, but its search steps "about 20 counts" until the switch closes, which finds every band
+only if no band is narrower than that step: ``min_band`` defaults to 20 counts, and
+``coarse_step`` may not exceed it. ``max_band`` (200 counts, a stuck switch beyond) is the
+upper end. Anything else fails loudly: a disturbed controller, a band cut by an end stop,
+readings that never agree.
+
 The gripper (A) has only one useful edge: close it to a stall, open it a fixed number of
 counts (the calibration's gripper offset), and zero there. A switch never found, or a motor
 stalling both ways, raises :class:`~hardware.exceptions.HomingError`; the caller (a
@@ -47,7 +58,15 @@ class HomingSettings:
         edge_step: counts per step while locating the band's edges (the zero's resolution).
         search_window: counts either side of the start to search, per motor.
         first_direction: +1 or −1, the direction searched first.
+        min_band: the narrowest plausible switch band [counts] (20: PROTOCOL.md's search
+            step, which could step over anything narrower); a narrower band found is a
+            misreading and homing fails.
         max_band: a switch closed over more counts than this is stuck closed.
+        confirm_reads: identical switch readings in a row that make a switch state believed.
+        max_reads: switch readings after which homing gives up if they never agree.
+        edge_hysteresis: counts the switch may stay open when stepping back across an edge
+            before it closes again (a real microswitch's hysteresis).
+        edge_attempts: approaches of an edge; two in a row must find it at the same count.
         gripper: home the gripper after the arm.
         gripper_close_travel: counts the gripper may close before it must have stalled.
     """
@@ -57,7 +76,12 @@ class HomingSettings:
     edge_step: int = 1
     search_window: Mapping[str, int] = field(default_factory=lambda: DEFAULT_SEARCH_WINDOWS)
     first_direction: int = 1
+    min_band: int = 20
     max_band: int = 200
+    confirm_reads: int = 3
+    max_reads: int = 12
+    edge_hysteresis: int = 3
+    edge_attempts: int = 3
     gripper: bool = True
     gripper_close_travel: int = 150
 
@@ -73,6 +97,16 @@ class HomingSettings:
             raise RhinoError("every search window must be at least one coarse step")
         if self.max_band < 1 or self.gripper_close_travel < 1:
             raise RhinoError("max_band and gripper_close_travel must be positive [counts]")
+        if not self.coarse_step <= self.min_band <= self.max_band:
+            raise RhinoError(
+                f"homing needs coarse_step ≤ min_band ≤ max_band [counts] (a search step wider "
+                f"than the narrowest band could step over it), got {self.coarse_step}, "
+                f"{self.min_band}, {self.max_band}"
+            )
+        if not 1 <= self.confirm_reads <= self.max_reads:
+            raise RhinoError("homing needs 1 ≤ confirm_reads ≤ max_reads")
+        if self.edge_hysteresis < 0 or self.edge_attempts < 2:
+            raise RhinoError("edge_hysteresis must be ≥ 0 and edge_attempts ≥ 2")
         object.__setattr__(self, "search_window", MappingProxyType(dict(self.search_window)))
 
 
@@ -122,15 +156,18 @@ def home_arm(
     """Home every arm axis (and the gripper), leaving each at its zero.
 
     Raises:
-        HomingError: a switch was not found, a motor stalls both ways, or the gripper never
-            stalls. The motors are left as they are: the caller stops them.
+        HomingError: a switch was not found, a motor stalls both ways, the gripper never
+            stalls, the readings do not confirm an edge or give an implausible band, or the
+            controller was disturbed while homing. The motors are left as they are: the
+            caller stops them.
     """
     settings = settings or HomingSettings()
     journal = journal or controller.journal
     results = []
+    before = len(controller.disturbances)
     for motor in settings.order:
         joint = calibration.joint(motor).joint
-        result = _home_axis(controller, motor, joint, settings)
+        result = _home_axis(controller, motor, joint, settings, before)
         journal.record(
             "home",
             motor=motor,
@@ -143,7 +180,7 @@ def home_arm(
         results.append(result)
     if settings.gripper:
         gripper = calibration.joint("gripper")
-        result = _home_gripper(controller, gripper.motor, gripper, settings)
+        result = _home_gripper(controller, gripper.motor, gripper, settings, before)
         journal.record(
             "home",
             motor=gripper.motor,
@@ -163,12 +200,48 @@ def _step(controller: MarkIIIController, motor: str, target: int) -> bool:
     return motor not in result.stalled
 
 
-def _home_axis(
+def _closed(
     controller: MarkIIIController, motor: str, joint: str, settings: HomingSettings
+) -> bool:
+    """The switch state, believed once ``confirm_reads`` readings in a row agree."""
+    readings: list[bool] = []
+    while len(readings) < settings.max_reads:
+        readings.append(controller.switch_closed(motor))
+        last = readings[-settings.confirm_reads :]
+        if len(last) == settings.confirm_reads and len(set(last)) == 1:
+            return last[0]
+    shown = "".join("c" if r else "o" for r in readings)
+    raise HomingError(
+        motor,
+        joint,
+        f"the home switch never read the same {settings.confirm_reads} times in a row in "
+        f"{settings.max_reads} readings at count {controller.position(motor)} ({shown}: c "
+        f"closed, o open); check the cable (a noisy link) and the switch",
+    )
+
+
+def _undisturbed(controller: MarkIIIController, motor: str, joint: str, before: int) -> None:
+    """Refuse to zero on a controller that may have done what the host did not ask."""
+    seen = controller.disturbances
+    if len(seen) > before:
+        raise HomingError(
+            motor,
+            joint,
+            f"the controller was disturbed while homing ({seen[before]}); the zero would not "
+            f"be trustworthy: home again",
+        )
+
+
+def _home_axis(
+    controller: MarkIIIController,
+    motor: str,
+    joint: str,
+    settings: HomingSettings,
+    before: int,
 ) -> AxisHoming:
     start = controller.position(motor)
     window = settings.search_window[motor]
-    found = controller.switch_closed(motor)
+    found = _closed(controller, motor, joint, settings)
     reversed_ = False
     stalls = 0
     direction = settings.first_direction
@@ -186,9 +259,9 @@ def _home_axis(
             if not _step(controller, motor, target):
                 stalls += 1
                 reversed_ = True
-                found = controller.switch_closed(motor)
+                found = _closed(controller, motor, joint, settings)
                 break  # an end stop: search the other way
-            found = controller.switch_closed(motor)
+            found = _closed(controller, motor, joint, settings)
     if not found:
         if stalls == 2:
             raise HomingError(
@@ -209,16 +282,38 @@ def _home_axis(
     if not _step(controller, motor, inside):
         raise HomingError(motor, joint, "the motor stalls inside the switch band")
     low, low_stalled = _edge(controller, motor, joint, inside, -1, settings)
+    band = f"{low - start}..{high - start} counts from the start"
     if high_stalled and low_stalled:
         raise HomingError(
             motor,
             joint,
-            f"the motor stalls in both directions inside the switch band ({low - start}.."
-            f"{high - start} counts from the start); check the joint moves freely",
+            f"the motor stalls in both directions inside the switch band ({band}); check "
+            f"the joint moves freely",
+        )
+    if high_stalled or low_stalled:
+        raise HomingError(
+            motor,
+            joint,
+            f"the switch band ({band}) ends at an end stop, so its middle is unknown; check "
+            f"the switch and the end stop",
+        )
+    width = high - low + 1
+    if not settings.min_band <= width <= settings.max_band:
+        raise HomingError(
+            motor,
+            joint,
+            f"the switch band ({band}) is {width} counts wide, outside the plausible "
+            f"{settings.min_band}..{settings.max_band}: a misreading, or a switch out of "
+            f"adjustment; check the cable and the switch",
         )
     zero = (low + high) // 2
     if not _step(controller, motor, zero):
         raise HomingError(motor, joint, "the motor stalls moving to the middle of the band")
+    if not _closed(controller, motor, joint, settings):
+        raise HomingError(
+            motor, joint, f"the home switch reads open at the middle of its band ({band})"
+        )
+    _undisturbed(controller, motor, joint, before)
     controller.set_zero(motor)
     return AxisHoming(motor, joint, low - start, high - start, zero - start, reversed_)
 
@@ -232,22 +327,57 @@ def _edge(
     settings: HomingSettings,
 ) -> tuple[int, bool]:
     """The last closed position from ``inside`` going ``direction``, and whether an end stop
-    (a stall) ended the band there rather than the switch opening."""
-    last_closed = inside
-    while True:
-        if abs(last_closed - inside) > settings.max_band:
+    (a stall) ended the band there rather than the switch opening.
+
+    An edge counts once two approaches in a row find it at the same count: after each, the
+    motor steps back across the edge until the switch closes again (within
+    ``edge_hysteresis`` counts) and approaches it once more.
+    """
+    step = direction * settings.edge_step
+    found: int | None = None
+    closed_at = inside
+    for _ in range(settings.edge_attempts):
+        last_closed = closed_at
+        while True:
+            if abs(last_closed - inside) > settings.max_band:
+                raise HomingError(
+                    motor,
+                    joint,
+                    f"the home switch stays closed over more than {settings.max_band} counts "
+                    f"(stuck closed?); check the switch",
+                )
+            if not _step(controller, motor, last_closed + step):
+                return controller.position(motor), True  # the band ends at an end stop
+            if not _closed(controller, motor, joint, settings):
+                break
+            last_closed += step
+        if found == last_closed:
+            return last_closed, False
+        found = last_closed
+        # Step back across the edge until the switch closes again.
+        closed_at = last_closed + step
+        for _ in range(settings.edge_hysteresis + 1):
+            closed_at -= step
+            if not _step(controller, motor, closed_at):
+                raise HomingError(
+                    motor, joint, f"the motor stalls stepping back across the edge at {found}"
+                )
+            if _closed(controller, motor, joint, settings):
+                break
+        else:
             raise HomingError(
                 motor,
                 joint,
-                f"the home switch stays closed over more than {settings.max_band} counts "
-                f"(stuck closed?); check the switch",
+                f"the home switch does not close again within {settings.edge_hysteresis + 1} "
+                f"counts of its edge when stepping back across it; check the switch",
             )
-        target = last_closed + direction * settings.edge_step
-        if not _step(controller, motor, target):
-            return controller.position(motor), True  # the band ends at an end stop
-        if not controller.switch_closed(motor):
-            return last_closed, False
-        last_closed = target
+    raise HomingError(
+        motor,
+        joint,
+        f"the edge of the switch band is not found at the same count twice in a row in "
+        f"{settings.edge_attempts} approaches (a bouncing switch or a noisy link); check the "
+        f"switch and the cable",
+    )
 
 
 def _home_gripper(
@@ -255,6 +385,7 @@ def _home_gripper(
     motor: str,
     gripper,
     settings: HomingSettings,
+    before: int,
 ) -> AxisHoming:
     start = controller.position(motor)
     close = -gripper.sign  # counts towards a smaller opening
@@ -272,5 +403,6 @@ def _home_gripper(
     zero = closed - close * open_counts
     if not _step(controller, motor, zero):
         raise HomingError(motor, "gripper", "the gripper stalls while opening to its home")
+    _undisturbed(controller, motor, "gripper", before)
     controller.set_zero(motor)
     return AxisHoming(motor, "gripper", closed - start, closed - start, zero - start, False)

@@ -2,6 +2,8 @@
 
 Each line is one record ``{"t": unix time [s], "seq": n, "session": id, "kind": ..., ...}``,
 flushed as soon as it is written so that a crash or a power cut loses nothing already done.
+Every line is strict JSON: a value that is not a finite number (NaN, ±infinity) is written as
+the string ``"nan"``, ``"inf"`` or ``"-inf"``, never as the non-standard ``NaN``/``Infinity``.
 The kinds are:
 
 ========== ===================================================================================
@@ -19,7 +21,8 @@ The kinds are:
 ``event``  anything else worth keeping (``what``: refused move, stall, stop, ...)
 ``error``  an error ended an operation: ``type``, ``message``
 ``stop``   all motors were stopped after an error: ``ok`` and, if not, ``error``
-``close``  the session ended: ``clean`` and the last ``counts``
+``close``  the session ended: ``clean``, the last ``counts`` and any stop ``signals``
+           received
 ========== ===================================================================================
 
 :func:`read_journal` reads it back; :func:`replay_counts` recomputes the host-kept motor
@@ -28,7 +31,9 @@ positions from the commands alone, so a journal can be checked against itself.
 
 from __future__ import annotations
 
+import contextlib
 import json
+import math
 import os
 import time
 import uuid
@@ -70,12 +75,38 @@ def _json_default(obj: object) -> Any:
     raise TypeError(f"cannot write {type(obj).__name__} to a journal")
 
 
+def _strict(obj: Any) -> Any:
+    """``obj`` with every non-finite float replaced by its name, so the line is strict JSON."""
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else repr(obj)
+    if isinstance(obj, Mapping):
+        return {k: _strict(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_strict(v) for v in obj]
+    return obj
+
+
+def _dumps(entry: dict) -> str:
+    try:
+        return json.dumps(entry, default=_json_default, allow_nan=False)
+    except ValueError:  # a NaN or an infinity somewhere (rare): write names instead
+        plain = json.loads(json.dumps(entry, default=_json_default))
+        return json.dumps(_strict(plain), allow_nan=False)
+
+
 class Journal:
     """An append-only JSON-lines journal (a no-op when ``path`` is ``None``).
 
     Args:
         path: the file to append to (created with its folder if missing), or ``None``.
         session: an identifier written on every record (a fresh random one by default).
+
+    Attributes:
+        guard: a context manager entered around each write (a session uses it to hold a stop
+            signal back until the record is complete); a no-op by default.
+        sends: how many ``send`` records were made (counted without a file too): the link
+            records each command before writing it, so this counts every command that may
+            have left.
     """
 
     def __init__(self, path: str | os.PathLike | None, session: str | None = None) -> None:
@@ -83,6 +114,8 @@ class Journal:
         self.session = session or uuid.uuid4().hex[:12]
         self._seq = 0
         self._file: IO[str] | None = None
+        self.guard: contextlib.AbstractContextManager = contextlib.nullcontext()
+        self.sends = 0
         if self.path is not None:
             try:
                 self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -97,16 +130,21 @@ class Journal:
 
     def record(self, kind: str, **data: Any) -> None:
         """Append one record and flush it to the file."""
+        if kind == "send":
+            self.sends += 1
         if self._file is None:
             return
-        self._seq += 1
-        entry = {"t": time.time(), "seq": self._seq, "session": self.session, "kind": kind}
-        entry.update(data)
-        try:
-            self._file.write(json.dumps(entry, default=_json_default) + "\n")
-            self._file.flush()
-        except (OSError, ValueError) as exc:
-            raise JournalError(f"cannot write journal {self.path}: {exc}") from None
+        with self.guard:
+            entry = {"t": time.time(), "seq": self._seq + 1, "session": self.session}
+            entry["kind"] = kind
+            entry.update(data)
+            line = _dumps(entry) + "\n"
+            try:
+                self._file.write(line)
+                self._file.flush()
+            except (OSError, ValueError) as exc:
+                raise JournalError(f"cannot write journal {self.path}: {exc}") from None
+            self._seq += 1
 
     def close(self) -> None:
         """Close the file (further records are ignored)."""

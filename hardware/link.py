@@ -5,22 +5,38 @@ emulator), ``socket://host:port`` or ``rfc2217://host:port`` (a serial-to-networ
 Every read has a timeout; a missing or invalid reply is retried a bounded number of times and
 then raises :class:`~hardware.exceptions.RhinoLinkError` naming the port, the command and what
 came back. pyserial's own exceptions never escape.
+
+A local port is opened exclusively: an ``flock`` (pyserial's ``exclusive=True``) that every
+kinframe session takes, and ``TIOCEXCL``, which makes the kernel refuse any other open of the
+device to unprivileged programs. A second session on the same controller would reset it (``Q``)
+under the first; it is refused instead with :class:`~hardware.exceptions.PortInUseError` naming
+the holder, found from a small record (pid, command, start time) that each session leaves in
+the runtime folder, or on Linux from ``/proc/locks``.
+
+Bytes nobody asked for (waiting before a query when no earlier reply was late) mean that
+something else spoke to the controller or the controller reset: the link lists them in
+:attr:`RhinoLink.disturbances`, and the controller then stops vouching for its positions.
 """
 
 from __future__ import annotations
 
+import errno
+import json
 import os
 import stat
+import sys
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TypeVar
 
-from hardware.exceptions import ReplyError, RhinoLinkError
+from hardware.exceptions import PortInUseError, ReplyError, RhinoLinkError
 from hardware.journal import Journal
 from hardware.protocol import CR, RESET, printable
 
-__all__ = ["LinkSettings", "RhinoLink"]
+__all__ = ["LinkSettings", "RhinoLink", "find_holder"]
 
 T = TypeVar("T")
 
@@ -93,6 +109,129 @@ def _open_errors(serial) -> tuple[type[BaseException], ...]:
     return (*_port_errors(serial), ValueError)
 
 
+#: Linux ``TIOCGEXCL``: reads a terminal's exclusive flag (Python's termios module lacks it).
+TIOCGEXCL = 0x80045440
+#: errno values meaning "someone else holds the port": the flock is taken (EWOULDBLOCK), or
+#: the device was opened with TIOCEXCL (EBUSY).
+_IN_USE = {errno.EWOULDBLOCK, errno.EAGAIN, errno.EBUSY}
+
+
+def _device_number(port: str) -> int | None:
+    """The device number of a local character device (symlinks followed), else None."""
+    try:
+        st = os.stat(port)
+    except (OSError, ValueError):
+        return None
+    return st.st_rdev if stat.S_ISCHR(st.st_mode) else None
+
+
+def _record_path(device: int) -> Path:
+    """Where the holder of a device leaves its record: the user's runtime folder."""
+    base = os.environ.get("XDG_RUNTIME_DIR")
+    if base and os.path.isdir(base) and os.access(base, os.W_OK):
+        folder = Path(base) / "kinframe"
+    else:
+        uid = os.getuid() if hasattr(os, "getuid") else "user"
+        folder = Path(tempfile.gettempdir()) / f"kinframe-{uid}"
+    return folder / f"port-{os.major(device)}-{os.minor(device)}.json"
+
+
+def _describe_command(argv: list[str]) -> str:
+    """``kinframe rhino session`` from ``[".../kinframe", "rhino", "session", "--port", ...]``:
+    the program and its sub-commands, up to the first option."""
+    if not argv:
+        return "python"
+    program = Path(argv[0])
+    if program.name in ("-c", "-", ""):
+        return "python"
+    words = [program.parent.name if program.name == "__main__.py" else program.name]
+    for word in argv[1:]:
+        if word.startswith("-") or len(words) == 3:
+            break
+        words.append(Path(word).name if os.sep in word else word)
+    return " ".join(w for w in words if w) or "python"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # another user's process
+    except OSError:
+        return False
+    return True
+
+
+def _process_start(pid: int) -> str | None:
+    """When a process started (Linux /proc), as local time, or None."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        boot = next(
+            float(line.split()[1])
+            for line in Path("/proc/stat").read_text().splitlines()
+            if line.startswith("btime ")
+        )
+        start = boot + int(fields[19]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, StopIteration):
+        return None
+    return time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(start))
+
+
+def _flock_holder(port: str) -> int | None:
+    """The pid holding an flock on the device (Linux ``/proc/locks``), or None."""
+    try:
+        st = os.stat(port)
+        lines = Path("/proc/locks").read_text().splitlines()
+    except (OSError, ValueError):
+        return None
+    where = f"{os.major(st.st_dev):02x}:{os.minor(st.st_dev):02x}:{st.st_ino}"
+    for line in lines:
+        fields = line.split()
+        # "1: FLOCK ADVISORY WRITE 1234 00:19:5 0 EOF"; waiters carry a "->" and hold nothing.
+        if len(fields) >= 6 and fields[1] == "FLOCK" and fields[5] == where:
+            try:
+                pid = int(fields[4])
+            except ValueError:
+                continue
+            if pid > 0:
+                return pid
+    return None
+
+
+def find_holder(port: str) -> tuple[int | None, str]:
+    """Who holds a local port: ``(pid, "command, since time")``, ``(None, "")`` if unknown.
+
+    The record a kinframe session leaves (pid, command, when it took the port) is believed
+    while its process lives; otherwise the flock's holder from ``/proc/locks`` (Linux), with its
+    command line and start time.
+    """
+    device = _device_number(port)
+    if device is None:
+        return None, ""
+    try:
+        record = json.loads(_record_path(device).read_text(encoding="utf-8"))
+        pid = int(record["pid"])
+        if _alive(pid):
+            return pid, f"{record['command']}, since {record['since']}"
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    pid = _flock_holder(port)
+    if pid is None:
+        return None, ""
+    try:
+        argv = Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace").split("\0")
+    except OSError:
+        argv = []
+    # "python /path/kinframe rhino …": describe the script, not the interpreter.
+    if len(argv) > 1 and Path(argv[0]).name.startswith("python") and not argv[1].startswith("-"):
+        argv = argv[1:]
+    started = _process_start(pid)
+    what = _describe_command([a for a in argv if a])
+    return pid, what + (f", since {started}" if started else "")
+
+
 def _is_pseudo_terminal(port: str) -> bool:
     """True for a Unix98 pty slave (Linux majors 136–143), e.g. the emulator's /dev/pts/N."""
     try:
@@ -121,6 +260,12 @@ class RhinoLink:
         self.settings = settings or LinkSettings()
         self.journal = journal or Journal(None)
         self._serial = None
+        #: Why the controller may have been disturbed (unexpected bytes), oldest first.
+        self.disturbances: list[str] = []
+        # Late or reset bytes are expected after a timeout or our own Q, until a clean reply.
+        self._expect_stray = True
+        self._exclusive = False
+        self._record: Path | None = None
 
     # -- lifetime -------------------------------------------------------------------------------
     def open(self) -> RhinoLink:
@@ -136,6 +281,8 @@ class RhinoLink:
         try:
             self._serial = self._open(serial, framing)
         except _open_errors(serial) as exc:
+            if getattr(exc, "errno", None) in _IN_USE:
+                raise self._in_use() from None
             if not _is_pseudo_terminal(self.port):
                 raise self._cannot_open(exc) from None
             # A pseudo-terminal (the emulator) has no line framing; some kernels refuse 7E2
@@ -143,18 +290,76 @@ class RhinoLink:
             try:
                 self._serial = self._open(serial, {"bytesize": 8, "parity": "N", "stopbits": 1})
             except _open_errors(serial) as again:
+                if getattr(again, "errno", None) in _IN_USE:
+                    raise self._in_use() from None
                 raise self._cannot_open(again) from None
             self.journal.record("event", what="pty framing", framing="8N1", problem=str(exc))
+        self._hold()
         return self
 
     def _open(self, serial, framing: dict):
+        # exclusive=True: pyserial takes an flock on a local device (other URLs ignore it).
         return serial.serial_for_url(
             self.port,
             baudrate=self.settings.baudrate,
             timeout=self.settings.timeout,
             write_timeout=self.settings.write_timeout,
+            exclusive=True,
             **framing,
         )
+
+    def _in_use(self) -> PortInUseError:
+        pid, holder = find_holder(self.port)
+        return PortInUseError(self.port, pid, holder)
+
+    def _hold(self) -> None:
+        """Make a local device exclusive (TIOCEXCL) and leave the holder's record."""
+        device = _device_number(self.port)
+        if device is None:
+            return
+        try:
+            import fcntl
+            import termios
+
+            fcntl.ioctl(self._serial.fileno(), termios.TIOCEXCL)
+            self._exclusive = True
+        except (ImportError, AttributeError, OSError, ValueError):
+            pass  # not a terminal, or no TIOCEXCL here: the flock still keeps sessions apart
+        path = _record_path(device)
+        record = {
+            "pid": os.getpid(),
+            "command": _describe_command(sys.argv),
+            "since": time.strftime("%Y-%m-%d %H:%M:%S"),
+            "port": self.port,
+        }
+        try:
+            path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
+            tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
+            tmp.write_text(json.dumps(record), encoding="utf-8")
+            os.replace(tmp, path)
+            self._record = path
+        except OSError:
+            self._record = None  # the record only names the holder; the lock is what counts
+
+    def _release(self) -> None:
+        """Undo :meth:`_hold`. The exclusive flag is cleared by hand: on a pty the emulator
+        keeps the device open, so no last close clears it for the next session."""
+        if self._exclusive:
+            try:
+                import fcntl
+                import termios
+
+                fcntl.ioctl(self._serial.fileno(), termios.TIOCNXCL)
+            except (OSError, ValueError, AttributeError):
+                pass
+            self._exclusive = False
+        if self._record is not None:
+            try:
+                if json.loads(self._record.read_text(encoding="utf-8")).get("pid") == os.getpid():
+                    self._record.unlink()
+            except (OSError, ValueError):
+                pass
+            self._record = None
 
     def _cannot_open(self, exc: BaseException) -> RhinoLinkError:
         return RhinoLinkError(
@@ -166,6 +371,7 @@ class RhinoLink:
     def close(self) -> None:
         """Close the port (idempotent; errors while closing are ignored: the port is gone)."""
         if self._serial is not None:
+            self._release()
             try:
                 self._serial.close()
             except Exception:
@@ -204,11 +410,14 @@ class RhinoLink:
         text = printable(command)
         attempts = 1 + self.settings.retries
         got, problem = "nothing", "no reply"
+        timed_out = False
         for attempt in range(attempts):
             if attempt and self.settings.resync:
                 self._write(CR, record=False)
             # A late reply to an earlier, timed-out query must not be read as this one's.
-            self._discard_input()
+            stray = self._discard_input()
+            if stray:
+                self._stray(stray, text, expected=self._expect_stray or timed_out)
             self._write(command)
             if self.settings.echo:
                 try:
@@ -221,6 +430,7 @@ class RhinoLink:
             if not data:
                 got = "nothing"
                 problem = f"no reply within {self.settings.timeout:g} s"
+                timed_out = True
                 self.journal.record("bad", cmd=text, got=got, problem=problem, attempt=attempt)
                 continue
             byte = data[0]
@@ -230,14 +440,18 @@ class RhinoLink:
                 got, problem = f"0x{byte:02x}", f"invalid reply: {exc.problem}"
                 self.journal.record("bad", cmd=text, got=got, problem=problem, attempt=attempt)
                 continue
-            if attempt and self._late_bytes():
+            if timed_out and self._late_bytes():
                 # After a timeout, a late reply may be what was just read and the true one
-                # still on its way: the byte stream is ambiguous, so ask again.
+                # still on its way: the byte stream is ambiguous, so ask again. (Only a timeout
+                # leaves a reply in flight: after a garbled byte there is nothing to wait for.)
                 got, problem = f"0x{byte:02x}", "more bytes followed a retried reply"
                 self.journal.record("bad", cmd=text, got=got, problem=problem, attempt=attempt)
                 continue
             self.journal.record("reply", cmd=text, byte=byte, hex=f"0x{byte:02x}", value=value)
+            # A reply that timed out may still arrive late: its bytes are expected next time.
+            self._expect_stray = timed_out
             return value
+        self._expect_stray = self._expect_stray or timed_out
         raise RhinoLinkError(
             self.port,
             f"no valid reply after {attempts} attempt{'s' if attempts > 1 else ''} "
@@ -253,7 +467,22 @@ class RhinoLink:
             time.sleep(self.settings.reset_settle)
         flushed = self._drain()
         self.journal.record("flush", hex=flushed.hex())
+        # The reset's reply may straggle in after the settle time.
+        self._expect_stray = True
         return flushed
+
+    def _stray(self, data: bytes, text: str, expected: bool) -> None:
+        """Bytes were waiting before a query. Late replies after a timeout, or the tail of our
+        own reset's reply, are expected; anything else came from a controller that did
+        something the host did not ask for (a reset, another host on the line)."""
+        self.journal.record(
+            "event", what="stray bytes", hex=data.hex(), before=text, expected=expected
+        )
+        if not expected:
+            self.disturbances.append(
+                f"{len(data)} unexpected byte(s) 0x{data.hex()} arrived before {text!r} "
+                f"(a controller reset or another host on the line?)"
+            )
 
     # -- pyserial, wrapped ----------------------------------------------------------------------
     def _port(self):
@@ -304,19 +533,26 @@ class RhinoLink:
                 self.port, f"link lost while reading ({exc})", command=text
             ) from None
 
-    def _discard_input(self) -> None:
+    def _discard_input(self) -> bytes:
+        """Empty the input buffer; returns what was in it."""
         import serial
 
+        port = self._port()
         try:
-            self._port().reset_input_buffer()
+            waiting = port.in_waiting
+            data = port.read(waiting) if waiting else b""
+            port.reset_input_buffer()
         except _port_errors(serial) as exc:
             raise RhinoLinkError(self.port, f"link lost ({exc})") from None
+        return data
 
     def _late_bytes(self) -> bool:
-        """Wait briefly for stray bytes (after a retry); True if any arrived."""
+        """Wait one reply timeout for stray bytes (after a timed-out attempt); True if any
+        arrived. A shorter wait let a reply that came later still be read as the answer to
+        the next query, about another motor."""
         import serial
 
-        time.sleep(min(0.02, self.settings.timeout))
+        time.sleep(self.settings.timeout)
         try:
             return self._port().in_waiting > 0
         except _port_errors(serial) as exc:

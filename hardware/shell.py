@@ -19,6 +19,7 @@ from hardware.arm import GRIP_ACTIONS, REFUSALS, ArmState, RhinoArm
 from hardware.calibration import JOINTS
 from hardware.exceptions import RhinoError
 from kinframe.cli._format import fmt_matrix, fmt_vector, parse_numbers
+from kinframe.exceptions import ConfigurationError
 
 __all__ = ["HELP", "RhinoShell", "ShellError"]
 
@@ -126,7 +127,10 @@ class RhinoShell:
         return f"{' '.join(parts)} [{unit}] gripper={q[-1]:.4f} [m]"
 
     def _numbers(self, args: list[str], what: str, low: int, high: int) -> list[float]:
-        values = parse_numbers(args, what) or []
+        try:
+            values = parse_numbers(args, what) or []
+        except ConfigurationError as exc:  # the parser's only error: a mistyped number
+            raise ShellError(str(exc)) from None
         if not low <= len(values) <= high:
             expected = f"{low}" if low == high else f"{low} to {high}"
             raise ShellError(f"{what} takes {expected} numbers, got {len(values)}")
@@ -141,7 +145,12 @@ class RhinoShell:
 
     def _report(self, state: ArmState) -> None:
         homed = "" if state.homed else " (NOT homed: counts from the power-up position)"
-        exact = "" if state.exact else " (estimate: a reset cut a move short)"
+        exact = (
+            ""
+            if state.exact
+            else " (estimate: a reset cut a move short; moves keep a margin from the limits "
+            "until homed)"
+        )
         counts = " ".join(f"{m}={n}" for m, n in state.counts.items())
         self._print(f"counts {counts}{homed}{exact}")
         self._print(f"q      {self._show_q(state.q)}")

@@ -37,7 +37,17 @@ from hardware.protocol import (
     parse_command,
 )
 
-__all__ = ["DEFAULT_AXES", "AxisSpec", "ControllerModel", "EmulatorSettings", "FaultSettings"]
+__all__ = [
+    "DEFAULT_AXES",
+    "REPLY_KINDS",
+    "AxisSpec",
+    "ControllerModel",
+    "EmulatorSettings",
+    "FaultSettings",
+]
+
+#: Commands answered by one byte, which faults act on: register queries and switch inquiries.
+REPLY_KINDS = ("query", "switches")
 
 
 @dataclass(frozen=True)
@@ -131,19 +141,26 @@ class FaultSettings:
     Attributes:
         drop: probability that a reply byte is lost.
         garble: probability that a reply byte is replaced by a random byte.
+        garble_at: scripted garbles, ``{(kind, n): byte}``: the n-th reply (from 1) to a
+            register query (kind ``"query"``) or a switch inquiry (``"switches"``) is replaced
+            by ``byte``, e.g. ``{("switches", 1): 0x20}`` (every switch reads closed).
         stall: motors that never move (their registers never drain).
         dead_switch: motors whose home switch never closes.
         close_after_commands: close the link after this many commands.
         close_after_seconds: close the link this long after start [s].
+        foreign_reset_after: after this many commands, another host on the line resets the
+            controller (``Q``): every motor stops, and the reset's reply reaches this line.
         seed: seeds the fault draws.
     """
 
     drop: float = 0.0
     garble: float = 0.0
+    garble_at: Mapping[tuple[str, int], int] = field(default_factory=dict)
     stall: str = ""
     dead_switch: str = ""
     close_after_commands: int | None = None
     close_after_seconds: float | None = None
+    foreign_reset_after: int | None = None
     seed: int = 1
 
     def __post_init__(self) -> None:
@@ -155,6 +172,12 @@ class FaultSettings:
             bad = [m for m in getattr(self, name) if m not in MOTORS]
             if bad:
                 raise ValueError(f"{name}: unknown motor(s) {''.join(bad)}; motors are A–H")
+        for (kind, n), byte in self.garble_at.items():
+            if kind not in REPLY_KINDS or n < 1 or not 0 <= byte <= 0xFF:
+                raise ValueError(
+                    f"garble_at {kind}:{n}=0x{byte:02x}: the kind is one of "
+                    f"{', '.join(REPLY_KINDS)}, n ≥ 1 and the byte 0x00..0xff"
+                )
 
 
 class _Motor:
@@ -263,6 +286,7 @@ class ControllerModel:
         self.reset_until = -1.0
         self.commands = 0
         self.counts: dict[str, int] = {}
+        self.replies = dict.fromkeys(REPLY_KINDS, 0)
 
     @property
     def moving(self) -> bool:
@@ -319,10 +343,7 @@ class ControllerModel:
             entry.update(bank=bank, closed="".join(m for m, c in closed.items() if c))
             return encode_switches(bank, closed)
         if command.kind == "reset":
-            for motor in self.motors.values():
-                motor.remaining = 0
-                motor.phase = 0.0
-            self.reset_until = self.time + self.settings.reset_time
+            self._reset()
             entry["reply"] = self.settings.reset_reply.hex()
             return self.settings.reset_reply
         if command.kind == "unsupported":
@@ -331,13 +352,35 @@ class ControllerModel:
         entry["note"] = command.problem
         return None
 
+    def _reset(self) -> None:
+        for motor in self.motors.values():
+            motor.remaining = 0
+            motor.phase = 0.0
+        self.reset_until = self.time + self.settings.reset_time
+
+    def foreign_reset(self, now: float) -> tuple[bytes, dict[str, Any]]:
+        """Another host sends ``Q`` (a fault): every motor stops; returns the reset's reply,
+        which this line receives too, and a log entry."""
+        self.advance(now)
+        stopped = {m: motor.remaining for m, motor in self.motors.items() if motor.remaining}
+        self._reset()
+        reply = self.settings.reset_reply
+        return reply, {"event": "foreign_reset", "stopped": stopped, "reply": reply.hex()}
+
     def _inject(self, reply: int, entry: dict[str, Any]) -> int | None:
         entry["reply"] = f"0x{reply:02x}"
-        if self.faults.drop and self._fault_rng.random() < self.faults.drop:
+        kind = entry["kind"]
+        self.replies[kind] += 1
+        scripted = self.faults.garble_at.get((kind, self.replies[kind]))
+        if scripted is not None:
+            entry["fault"] = f"garbled to 0x{scripted:02x}"
+            return scripted
+        rng = self._fault_rng
+        if self.faults.drop and rng.random() < self.faults.drop:
             entry["fault"] = "dropped"
             return None
-        if self.faults.garble and self._fault_rng.random() < self.faults.garble:
-            garbled = self._fault_rng.choice([b for b in range(256) if b != reply])
+        if self.faults.garble and rng.random() < self.faults.garble:
+            garbled = rng.choice([b for b in range(256) if b != reply])
             entry["fault"] = f"garbled to 0x{garbled:02x}"
             return garbled
         return reply

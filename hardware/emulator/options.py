@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
-from hardware.emulator.model import EmulatorSettings, FaultSettings
+from hardware.emulator.model import REPLY_KINDS, EmulatorSettings, FaultSettings
 from hardware.protocol import MOTORS, ProtocolSettings
 
 __all__ = ["add_emulator_arguments", "main", "settings_from_args"]
@@ -38,6 +38,24 @@ def _motors(text: str) -> str:
     if bad:
         raise argparse.ArgumentTypeError(f"unknown motor(s) {''.join(bad)}: motors are A–H")
     return letters
+
+
+def _garbles(text: str) -> dict[tuple[str, int], int]:
+    """``"switches:1=0x20,query:3=0x21"`` → ``{("switches", 1): 0x20, ("query", 3): 0x21}``."""
+    out: dict[tuple[str, int], int] = {}
+    for item in filter(None, (part.strip() for part in text.split(","))):
+        where, sep, byte = item.partition("=")
+        kind, colon, n = where.partition(":")
+        try:
+            if not (sep and colon) or kind not in REPLY_KINDS:
+                raise ValueError
+            out[(kind, int(n))] = int(byte, 0)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"--garble-at: expected KIND:N=BYTE with KIND query or switches, e.g. "
+                f"switches:1=0x20; got {item!r}"
+            ) from None
+    return out
 
 
 def _probability(text: str) -> float:
@@ -98,6 +116,14 @@ def add_emulator_arguments(p: argparse.ArgumentParser) -> None:
         help="probability that a reply byte is replaced by a random byte",
     )
     faults.add_argument(
+        "--garble-at",
+        type=_garbles,
+        default={},
+        metavar="KIND:N=BYTE,...",
+        help="replace the N-th reply to a register query (query) or switch inquiry (switches) "
+        "by BYTE, e.g. switches:1=0x20",
+    )
+    faults.add_argument(
         "--stall", type=_motors, default="", metavar="MOTORS", help="motors that never move, e.g. E"
     )
     faults.add_argument(
@@ -115,6 +141,12 @@ def add_emulator_arguments(p: argparse.ArgumentParser) -> None:
         type=float,
         metavar="T",
         help="close the link T seconds after start",
+    )
+    faults.add_argument(
+        "--foreign-reset-after",
+        type=int,
+        metavar="N",
+        help="after N commands, another host resets the controller (Q; its reply reaches the link)",
     )
     faults.add_argument("--fault-seed", type=int, default=1, help="seed of the fault draws")
     p.add_argument("--parent", type=int, help=argparse.SUPPRESS)  # exit with this process
@@ -136,10 +168,12 @@ def settings_from_args(args: argparse.Namespace) -> tuple[EmulatorSettings, Faul
     faults = FaultSettings(
         drop=args.drop,
         garble=args.garble,
+        garble_at=args.garble_at,
         stall=args.stall,
         dead_switch=args.dead_switch,
         close_after_commands=args.close_after,
         close_after_seconds=args.close_after_seconds,
+        foreign_reset_after=args.foreign_reset_after,
         seed=args.fault_seed,
     )
     return settings, faults

@@ -7,15 +7,25 @@ answers commands with :class:`~hardware.emulator.model.ControllerModel` until it
 
 Every received command goes to the log (JSON lines, ``--log``); the true motor state is written
 to the state file (JSON, ``--state``) whenever a command arrived or a motor moved.
+
+The emulator keeps the pty's slave open (so that the master never reads EIO between sessions).
+A driver marks the port exclusive (``TIOCEXCL``) while it holds it and clears the mark when it
+closes; one killed with SIGKILL cannot, and since the emulator's own descriptor means the
+kernel never sees a last close, the mark would shut unprivileged sessions out for good. So
+while the link is quiet the emulator checks: a mark with no process holding the port's
+``flock`` is stale, and is cleared.
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import select
 import signal
+import struct
 import sys
+import termios
 import time
 import tty
 from pathlib import Path
@@ -52,6 +62,29 @@ def _write_state(path: str | None, model: ControllerModel, extra: dict[str, Any]
     with open(tmp, "w", encoding="utf-8") as f:
         json.dump({**model.snapshot(), **extra}, f)
     os.replace(tmp, path)  # readers never see half a file
+
+
+#: Linux TIOCGEXCL (read the exclusive flag); not in Python's termios module.
+_TIOCGEXCL = 0x80045440
+
+
+def _clear_stale_exclusive(slave: int) -> bool:
+    """Clear the slave's TIOCEXCL mark if no process holds its flock. True if cleared."""
+    try:
+        marked = struct.unpack("i", fcntl.ioctl(slave, _TIOCGEXCL, b"\0" * 4))[0]
+    except OSError:
+        return False  # no TIOCGEXCL (not Linux): nothing to check
+    if not marked:
+        return False
+    try:
+        fcntl.flock(slave, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        return False  # a live session holds the port: its mark stands
+    try:
+        fcntl.ioctl(slave, termios.TIOCNXCL)
+    finally:
+        fcntl.flock(slave, fcntl.LOCK_UN)
+    return True
 
 
 def serve(
@@ -117,10 +150,12 @@ def serve(
             "faults": {
                 "drop": faults.drop,
                 "garble": faults.garble,
+                "garble_at": {f"{k}:{n}": f"0x{b:02x}" for (k, n), b in faults.garble_at.items()},
                 "stall": faults.stall,
                 "dead_switch": faults.dead_switch,
                 "close_after_commands": faults.close_after_commands,
                 "close_after_seconds": faults.close_after_seconds,
+                "foreign_reset_after": faults.foreign_reset_after,
             },
         },
     )
@@ -130,6 +165,7 @@ def serve(
     buffer = b""
     reason = "stopped"
     last_signature = model.signature()
+    quiet_since = start
     try:
         while not stopping["flag"]:
             timeout = 0.005 if model.moving else 0.05
@@ -154,6 +190,10 @@ def serve(
                     if reply:
                         os.write(master, reply)
                     handled = True
+                    if model.commands == faults.foreign_reset_after:
+                        reply, entry = model.foreign_reset(time.monotonic())
+                        logger.write(now, entry)
+                        os.write(master, reply)
                     limit = faults.close_after_commands
                     if limit is not None and model.commands >= limit:
                         reason = f"fault: link closed after {limit} commands"
@@ -166,6 +206,12 @@ def serve(
             if limit_s is not None and now - start >= limit_s:
                 reason = f"fault: link closed after {limit_s:g} s"
                 stopping["flag"] = True
+            if ready:
+                quiet_since = now
+            elif now - quiet_since > 0.5:
+                quiet_since = now
+                if _clear_stale_exclusive(slave):
+                    logger.write(now, {"event": "stale_exclusive_cleared"})
             signature = model.signature()
             if handled or signature != last_signature:
                 _write_state(state, model, {"pty": path, "link": "open"})

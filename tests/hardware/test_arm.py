@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import json
+import time
+
 import numpy as np
 import pytest
 
-from hardware.arm import RhinoArm
+from hardware.arm import EstimateMarginError, RhinoArm
 from hardware.calibration import default_calibration
 from hardware.exceptions import RhinoError, SoftLimitError
 from hardware.journal import read_journal, replay_counts, sent_commands
 from kinframe.exceptions import ConfigurationError, UnreachableTargetError
+from kinframe.ik import Target
 
 CAL = default_calibration()
 RESOLUTION = np.array([j.resolution for j in CAL.joints])  # one count [rad, m]
@@ -196,3 +200,83 @@ def test_a_closed_session_refuses_commands(rhino):
     arm = RhinoArm("/dev/null-port", robot=rhino)
     with pytest.raises(RhinoError, match="session is not open"):
         arm.state()
+
+
+# -- moves on estimated counts ----------------------------------------------------------------
+def _cut_a_waist_move_short(arm):
+    """A waist move toward its lower limit, cut short by Q: the count becomes an estimate."""
+    arm.controller.send_move("F", -90)
+    time.sleep(0.002)  # part of the 90 steps runs (40 at 20,000 steps/s) before the reset
+    return arm.stop_all()
+
+
+def test_moves_on_estimates_keep_the_estimates_bound_from_every_limit(homed, true_q, journal_path):
+    emu, arm = homed
+    arm.move_joints([-2.5, 0.0, 0.0, 0.0, 0.0])
+    state = _cut_a_waist_move_short(arm)
+    assert not state.exact
+    # The host kept the count it last knew; the motor ran an unknown part of the 90 steps.
+    assert state.count_bounds == {"F": 95, "E": 0, "D": 0, "C": 0, "B": 0, "A": 0}
+    assert true_q(emu)[0] < state.q[0]
+    margin = 95 / (4.4 * 180 / np.pi)  # the bound in waist radians: 0.377
+    before = emu.commands()
+    # The move of the issue: to the waist's limit on an estimate ended 0.10 rad past it.
+    with pytest.raises(EstimateMarginError) as info:
+        arm.move_joints([-2.97, 0.0, 0.0, 0.0, 0.0])
+    message = str(info.value)
+    assert f"waist=-2.97 not in [{-2.97 + margin:.6g}, {2.97 - margin:.6g}] rad" in message
+    assert "nothing sent" in message and "home the arm to move over the full range" in message
+    assert isinstance(info.value, SoftLimitError)  # a refusal: the session goes on
+    assert emu.commands() == before
+    refused = [r for r in read_journal(journal_path) if r.get("reason") == "estimate margin"]
+    assert refused[-1]["count_bounds"]["F"] == 95
+    # Within the margin the move runs, and wherever the estimate's error put the waist, the
+    # arm stays inside its limit.
+    arm.move_joints([-2.97 + margin, 0.0, 0.0, 0.0, 0.0])
+    assert -2.97 <= true_q(emu)[0] < -2.97 + margin
+    # Joints that keep their value are not narrowed: the wrist roll moves to its limit.
+    arm.move_joints([-2.97 + margin, 0.0, 0.0, 0.0, np.pi])
+    # Homing again (near home: the switches are searched close to the start) makes every
+    # count exact: the full range is back.
+    arm.move_joints([0.0, 0.0, 0.0, 0.0, 0.0])
+    arm.home()
+    state = arm.move_joints([-2.97, 0.0, 0.0, 0.0, 0.0])
+    assert state.exact and not any(state.count_bounds.values())
+    assert abs(true_q(emu)[0] + 2.97) <= 0.5 * RESOLUTION[0] + 1e-12
+
+
+def test_world_moves_on_estimates_keep_the_margin_too(homed):
+    pytest.importorskip("kinframe.ik.analytic.rhino")
+    emu, arm = homed
+    arm.move_joints([-2.5, 0.0, 0.0, 0.0, 0.0])
+    _cut_a_waist_move_short(arm)
+    # A tool point out along the waist at -2.95 rad that only front branches reach: each
+    # turns the waist to -2.95, within the margin of its limit.
+    x, y = 0.4 * np.cos(-2.95), 0.4 * np.sin(-2.95)
+    solutions = arm._ik_solver().solve(Target([x, y, 0.26], pitch=1.2, roll=0.0)).solutions
+    assert solutions and all(abs(q[0] + 2.95) < 1e-9 for q in solutions)
+    before = emu.commands()
+    with pytest.raises(UnreachableTargetError, match="narrowed by the margin estimated counts"):
+        arm.move_to(x, y, 0.26, pitch=1.2)
+    assert emu.commands() == before
+
+
+def test_resume_refuses_counts_beyond_the_register_range(emulator, rhino, journal_path):
+    journal_path.write_text(
+        json.dumps(
+            {
+                "t": 0,
+                "seq": 1,
+                "session": "earlier",
+                "kind": "close",
+                "clean": True,
+                "homed": True,
+                "counts": {**dict.fromkeys("FEDCB", 0), "A": -9223372036854775808},
+            }
+        )
+        + "\n"
+    )
+    emu = emulator()
+    with pytest.raises(RhinoError, match=r"not whole counts within ±32767; home the arm"):
+        RhinoArm(emu.port, journal=journal_path, resume=True, robot=rhino).open()
+    assert emu.commands() == []

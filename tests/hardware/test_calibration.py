@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -147,3 +148,149 @@ def test_wrong_sizes_are_refused():
         DEFAULT.q_to_counts([0.0] * 5)
     with pytest.raises(CalibrationError, match="counts missing for motors A"):
         DEFAULT.counts_to_q({"B": 0, "C": 0, "D": 0, "E": 0, "F": 0})
+
+
+# -- plausible values only ----------------------------------------------------------------------
+SHOULDER_SCALES = (
+    r"\[7.83, 9.57\] \(Mark III: 8.7 ± 10%\) or \[31.41, 38.39\] \(Mark IV: 34.9 ± 10%\)"
+)
+
+
+@pytest.mark.parametrize(
+    ("content", "line"),
+    [
+        # The files: each drove the shoulder to -2.427 rad, past its -2.36 limit.
+        (
+            {"joints": {"shoulder": {"offset_rad": 3.0}}},
+            r"shoulder.offset_rad = 3 rad is outside the joint's range \[-2.36, 0.79\] rad",
+        ),
+        (
+            {"joints": {"shoulder": {"counts_per_degree": 87}}},
+            r"shoulder.counts_per_degree = 87 is outside the plausible range " + SHOULDER_SCALES,
+        ),
+        (
+            {"joints": {"shoulder": {"counts_per_degree": 1e17}}},
+            r"shoulder.counts_per_degree = 1e\+17 is outside the plausible range "
+            + SHOULDER_SCALES,
+        ),
+        (
+            {"joints": {"shoulder": {"counts_per_degree": 1e300}}},
+            r"shoulder.counts_per_degree = 1e\+300 is outside the plausible range",
+        ),
+        # ... and the one that moved nothing.
+        (
+            {"joints": {"shoulder": {"counts_per_degree": 1e-300}}},
+            r"shoulder.counts_per_degree = 1e-300 is outside the plausible range",
+        ),
+        (
+            {"joints": {"elbow": {"offset_rad": 0.5, "range_rad": [-1.0, 0.4]}}},
+            r"elbow.offset_rad = 0.5 rad is outside the joint's range \[-1, 0.4\] rad",
+        ),
+        (
+            {"joints": {"wrist_roll": {"counts_per_degree": 32}}},
+            r"wrist_roll.counts_per_degree = 32 is outside the plausible range \[2.88, 3.52\] "
+            r"\(Mark III: 3.2 ± 10%\) or \[11.52, 14.08\] \(Mark IV: 12.8 ± 10%\)",
+        ),
+        (
+            {"joints": {"gripper": {"counts_per_mm": 25}}},
+            r"gripper.counts_per_mm = 25 is outside the plausible range \[1.875, 3.125\] "
+            r"\(Mark III: 2.5 ± 25%\)",
+        ),
+        (
+            {"joints": {"gripper": {"offset_m": 0.05}}},
+            r"gripper.offset_m = 0.05 m is outside the joint's range \[0, 0.03\] m",
+        ),
+        (
+            {
+                "coupling": [
+                    [1, 0, 0, 0, 0],
+                    [0, 10, 0, 0, 0],
+                    [0] * 2 + [1, 0, 0],
+                    [0] * 3 + [1, 0],
+                    [0] * 4 + [1],
+                ]
+            },
+            r"coupling\[1\]\[1\] = 10 must be 1",
+        ),
+        (
+            {
+                "coupling": [
+                    [1, 0, 0, 0, 0],
+                    [0, 1, 0, 0, 0],
+                    [0, 1e300, 1, 0, 0],
+                    [0] * 3 + [1, 0],
+                    [0] * 4 + [1],
+                ]
+            },
+            r"coupling\[2\]\[1\] = 1e\+300 is outside the plausible range \[-1, 1\]",
+        ),
+    ],
+)
+def test_implausible_values_are_refused_in_one_line(tmp_path, rhino, content, line):
+    path = tmp_path / "implausible.json"
+    path.write_text(json.dumps(content))
+    with pytest.raises(CalibrationError) as info:
+        load_calibration(path)
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith(f"calibration {path}: ")
+    assert re.search(line, message), message
+    # A session refuses the file before it opens the port: nothing can be sent.
+    from hardware.arm import RhinoArm
+
+    with pytest.raises(CalibrationError):
+        RhinoArm("/dev/null-port", calibration=path, robot=rhino)
+
+
+def test_the_tolerance_is_ten_percent_of_the_documented_scale(tmp_path):
+    path = tmp_path / "near.json"
+    near = {
+        "shoulder": {"counts_per_degree": 8.7 * 1.09},
+        "elbow": {"counts_per_degree": 34.9 * 0.91},  # a Mark IV
+        "gripper": {"counts_per_mm": 2.5 * 1.2},
+    }
+    path.write_text(json.dumps({"joints": near}))
+    calibration = load_calibration(path)
+    assert calibration.joint("shoulder").counts_per_degree == pytest.approx(9.483)
+    calibration.save(path)  # saved and loaded again, the values stay accepted
+    load_calibration(path)
+    for joint, value in (("shoulder", 8.7 * 1.11), ("elbow", 34.9 * 0.89), ("waist", 4.4 * 0.89)):
+        path.write_text(json.dumps({"joints": {joint: {"counts_per_degree": value}}}))
+        with pytest.raises(CalibrationError, match=f"{joint}.counts_per_degree = {value:.6g} is"):
+            load_calibration(path)
+
+
+def test_the_cli_refuses_an_implausible_file_in_one_line(tmp_path, capsys):
+    from kinframe.cli import main
+
+    path = tmp_path / "typo.json"
+    path.write_text(json.dumps({"joints": {"shoulder": {"counts_per_degree": 87}}}))
+    argv = ["rhino", "move", "0", "-2.3", "0", "0", "0", "--port", str(tmp_path / "no-port")]
+    code = main([*argv, "--calibration", str(path), "--no-journal"])
+    _out, err = capsys.readouterr()
+    assert code == 2
+    assert err.count("\n") == 1
+    assert err.startswith(f"kinframe: error: calibration {path}: shoulder.counts_per_degree = 87 ")
+
+
+def test_counts_beyond_the_register_range_are_refused_not_wrapped():
+    q = DEFAULT.offsets.copy()
+    q[1] = -2.0
+    assert DEFAULT.q_to_counts(q)[1] == round(-2.0 * 8.7 * 180 / math.pi)
+    for huge in (1e17, 1e300, -1e308):
+        q[1] = huge
+        with pytest.raises(CalibrationError, match=r"E=.* beyond the ±32767 counts"):
+            DEFAULT.q_to_counts(q)
+    q[1] = np.nan
+    with pytest.raises(CalibrationError, match="joint values must be finite, got 0, nan"):
+        DEFAULT.q_to_counts(q)
+
+
+def test_a_coupling_spreads_a_motors_count_bound_over_the_joints_it_drives():
+    bounds = {"F": 0, "E": 0, "D": 10, "C": 0, "B": 0, "A": 0}
+    margin = COUPLED.q_margin(bounds)
+    per_count = math.radians(1 / 8.7)
+    # Motor D (elbow) counts the elbow alone; through the coupling, undoing the elbow's share
+    # in motor C's count makes the wrist pitch uncertain by half of it, the roll by a fifth of that.
+    np.testing.assert_allclose(margin[:5], np.array([0, 0, 10, 5, 1]) * per_count, atol=1e-15)
+    assert margin[5] == 0.0

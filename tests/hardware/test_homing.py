@@ -99,6 +99,29 @@ def test_a_switch_stuck_closed_fails_homing(emulator, open_arm):
     assert emu.commands()[-1] == "Q"
 
 
+def test_a_controller_reset_by_another_host_while_homing_fails_homing(emulator, open_arm):
+    # Q from elsewhere 60 commands in, while the shoulder is being homed: whatever it did to
+    # the motors, no zero set on it can be vouched for.
+    emu = emulator("--start", "E=40", "--foreign-reset-after", "60")
+    arm = open_arm(emu)
+    with pytest.raises(HomingError, match=r"disturbed while homing \(\d unexpected byte"):
+        arm.home()
+    assert not arm.homed and not arm.state().exact
+    assert [e["event"] for e in emu.log() if e.get("event") == "foreign_reset"]
+    assert emu.commands()[-1] == "Q"
+
+
+def test_homing_settings_keep_the_search_step_within_the_narrowest_band():
+    with pytest.raises(RhinoError, match="coarse_step ≤ min_band ≤ max_band"):
+        HomingSettings(coarse_step=30)  # could step over a 20-count band
+    with pytest.raises(RhinoError, match="coarse_step ≤ min_band ≤ max_band"):
+        HomingSettings(min_band=300)
+    with pytest.raises(RhinoError, match="confirm_reads"):
+        HomingSettings(confirm_reads=0)
+    with pytest.raises(RhinoError, match="edge_attempts"):
+        HomingSettings(edge_attempts=1)  # two approaches must agree
+
+
 def test_homing_settings_are_validated():
     with pytest.raises(RhinoError, match="edge_step"):
         HomingSettings(edge_step=0)

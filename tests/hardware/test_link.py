@@ -2,14 +2,21 @@
 
 from __future__ import annotations
 
+import fcntl
+import os
+import signal
 import socket
+import struct
+import subprocess
+import sys
 import threading
+import time
 
 import pytest
 
-from hardware.exceptions import RhinoError, RhinoLinkError
+from hardware.exceptions import PortInUseError, RhinoError, RhinoLinkError
 from hardware.journal import Journal, read_journal
-from hardware.link import LinkSettings, RhinoLink
+from hardware.link import TIOCGEXCL, LinkSettings, RhinoLink
 from hardware.protocol import decode_outstanding, decode_switches
 
 
@@ -137,3 +144,72 @@ def test_link_settings_are_validated():
     with pytest.raises(RhinoError, match="timeouts must be positive"):
         LinkSettings(timeout=0)
     assert LinkSettings() == LinkSettings(9600, 7, "E", 2)
+
+
+def _exclusive_mark(port: str) -> int:
+    """The pty's TIOCEXCL mark, read through a fresh descriptor (an unprivileged open of a
+    marked terminal fails with EBUSY, which is a mark too)."""
+    try:
+        fd = os.open(port, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+    except OSError:
+        return 1
+    try:
+        return struct.unpack("i", fcntl.ioctl(fd, TIOCGEXCL, b"\0" * 4))[0]
+    finally:
+        os.close(fd)
+
+
+def _hold_port(port: str) -> subprocess.Popen:
+    """Another process holding the port (prints a line once it has)."""
+    code = (
+        "import sys, time; from hardware.link import RhinoLink; "
+        f"link = RhinoLink({port!r}).open(); print('held', flush=True); time.sleep(60)"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "held"
+    return proc
+
+
+def test_the_port_is_marked_exclusive_while_open_and_unmarked_after(emulator, fast_link):
+    emu = emulator()
+    with RhinoLink(emu.port, fast_link) as link:
+        mark = struct.unpack("i", fcntl.ioctl(link._serial.fileno(), TIOCGEXCL, b"\0" * 4))[0]
+        assert mark == 1
+    assert _exclusive_mark(emu.port) == 0  # the next session may open it
+
+
+def test_another_process_holding_the_port_is_named(emulator, fast_link):
+    emu = emulator()
+    holder = _hold_port(emu.port)
+    try:
+        with pytest.raises(PortInUseError) as info:
+            RhinoLink(emu.port, fast_link).open()
+    finally:
+        holder.kill()
+        holder.wait()
+        holder.stdout.close()
+    assert info.value.pid == holder.pid
+    # Its record: the program (python -c), and when it took the port.
+    assert str(info.value).startswith(
+        f"port {emu.port} is in use by pid {holder.pid} (python, since "
+    )
+    assert str(info.value).endswith("); stop it first")
+    assert emu.commands() == []  # the refused link sent nothing
+
+
+def test_a_holder_killed_outright_leaves_no_lasting_lock(emulator, fast_link):
+    # SIGKILL: no TIOCNXCL, no record removed. The flock dies with the process; the emulator
+    # (which keeps the pty open, so the kernel never clears the mark) clears the stale mark;
+    # the dead holder's record is ignored.
+    emu = emulator()
+    holder = _hold_port(emu.port)
+    holder.send_signal(signal.SIGKILL)
+    holder.wait()
+    holder.stdout.close()
+    deadline = time.monotonic() + 10
+    while _exclusive_mark(emu.port):
+        assert time.monotonic() < deadline, "the stale exclusive mark was never cleared"
+        time.sleep(0.05)
+    assert any(e.get("event") == "stale_exclusive_cleared" for e in emu.log())
+    with RhinoLink(emu.port, fast_link) as link:
+        assert link.query(b"F?\r", decode_outstanding) == 0
