@@ -207,7 +207,20 @@ def test_cli_json_joint_vectors_match_joint_names(case, capsys):
     assert len(jac["columns"]) == len(jac["jacobian"][0]) == len(names)
     if _chain_dof(robot, robot.default_frame) == 0:
         return
-    target = [f"{v:.9f}" for v in fk["position"]]
+    # A target from seeded random joint values within the limits the CLI reports (the neutral
+    # pose is often a stretched, singular one).
+    _, info = _cli_json(capsys, "info", case.name, "--json", *extra)
+    rng = np.random.default_rng(11)
+    values = [
+        rng.uniform(-np.pi, np.pi)
+        if row["lower"] is None
+        else rng.uniform(row["lower"], row["upper"])
+        for row in info["joints"]
+    ]
+    q_arg = ["--q", *(f"{v:.12f}" for v in values)] if values else []
+    code, posed = _cli_json(capsys, "fk", case.name, "--json", *q_arg, *extra)
+    assert code == 0 and len(posed["q"]) == len(names)
+    target = [f"{v:.9f}" for v in posed["position"]]
     code, ik = _cli_json(capsys, "ik", case.name, "--target", *target, "--all", "--json", *extra)
     assert code == 0, ik.get("reason")
     assert ik["joint_names"] == names and ik["solutions"]
