@@ -169,3 +169,32 @@ class MeshNotFoundError(KinframeError):
             f"mesh {uri!r} of {self.urdf}: {self.detail}{where}{more}; {fix}, "
             f"or show the robot without meshes with --no-visuals"
         )
+
+
+class MeshOutsideFoldersError(MeshNotFoundError):
+    """A visual mesh (or a texture of one) lies outside every folder meshes may be read from.
+
+    Meshes are read only from the URDF's folder (or its package), the package folders its
+    ``package://`` URIs resolve to, and the folders given by the user or ``ROS_PACKAGE_PATH``:
+    a path that climbs out of them (``../../x.obj``, an absolute path, a symlink) would
+    otherwise be read and served to every viewer client.
+
+    Attributes:
+        path: the file the URI resolves to, symlinks resolved.
+        allowed: the folders meshes may be read from (in ``searched`` too).
+    """
+
+    def __init__(self, uri: str, urdf: str, path: str, allowed: Sequence[str]):
+        self.uri = uri
+        self.urdf = str(urdf)
+        self.path = str(path)
+        self.allowed = self.searched = [str(a) for a in allowed]
+        self.detail = f"resolves to {self.path}, outside the folders meshes may be read from"
+        self.others = 0
+        KinframeError.__init__(
+            self,
+            f"mesh {uri!r} of {self.urdf} refused: it resolves to {self.path}, outside the "
+            f"folders meshes may be read from ({_listing(self.allowed, limit=8)}); move it "
+            f"inside one of them or add its folder with --package-dir DIR (Python: "
+            f"package_dirs=[DIR]), or show the robot without meshes with --no-visuals",
+        )

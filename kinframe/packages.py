@@ -15,6 +15,16 @@ Pinocchio searches its ``package_dirs``), or ``D/rest`` when ``D`` is itself the
 folder called ``NAME`` or whose ``package.xml`` declares ``<name>NAME</name>`` (a git checkout
 ``NAME-main/`` or a ``--package-dir`` that points at the package rather than its parent).
 
+Meshes are read only from inside the folders the robot was loaded from (:func:`mesh_roots`):
+the folders of step 1 and 2, the URDF's folder, the package that holds the URDF (the nearest
+folder above it with a ``package.xml``), and for a ``package://NAME/…`` URI the package folder
+it resolved to (``D/NAME``, or ``D``). The URDF's ancestors are searched for packages, but are
+not themselves allowed. The check compares real paths (symlinks resolved), so
+``package://NAME/../../x.obj``, ``../../x.obj``, an absolute path elsewhere or a symlink that
+points out of those folders raises :class:`~kinframe.exceptions.MeshOutsideFoldersError`
+instead of being read (and served to every viewer client); so does a Collada (``.dae``) mesh's
+texture image outside them, which the viewer reads too.
+
 :func:`load_visual_model` checks that every visual mesh resolves, then has Pinocchio build the
 visual :class:`pinocchio.GeometryModel` from exactly those files; a mesh that cannot be found
 (or loaded) raises :class:`~kinframe.exceptions.MeshNotFoundError` with a one-line message.
@@ -33,9 +43,15 @@ from xml.parsers import expat
 
 import pinocchio as pin
 
-from kinframe.exceptions import MeshNotFoundError, URDFError
+from kinframe.exceptions import MeshNotFoundError, MeshOutsideFoldersError, URDFError
 
-__all__ = ["load_visual_model", "package_search_dirs", "resolve_mesh_uri", "visual_mesh_uris"]
+__all__ = [
+    "load_visual_model",
+    "mesh_roots",
+    "package_search_dirs",
+    "resolve_mesh_uri",
+    "visual_mesh_uris",
+]
 
 #: URI schemes resolved through the package search folders (Gazebo's ``model://`` as well,
 #: which Pinocchio treats like ``package://``).
@@ -59,24 +75,39 @@ def package_search_dirs(
         Absolute folders: ``extra_dirs``, ``ROS_PACKAGE_PATH``'s entries, ``AMENT_PREFIX_PATH``'s
         entries with ``/share``, then the URDF's folder and its ancestors up to the root.
     """
-    candidates = [Path(d).expanduser() for d in extra_dirs]
-    candidates += [Path(p) for p in _env_paths("ROS_PACKAGE_PATH")]
-    candidates += [Path(p) / "share" for p in _env_paths("AMENT_PREFIX_PATH")]
+    candidates = _given_dirs(extra_dirs)
     if urdf_path is not None:
         folder = Path(os.path.abspath(urdf_path)).parent
         candidates += [folder, *folder.parents]
-    seen: set[Path] = set()
-    dirs = []
-    for candidate in candidates:
-        absolute = Path(os.path.abspath(candidate))
-        if absolute not in seen:
-            seen.add(absolute)
-            dirs.append(absolute)
-    return dirs
+    return _unique_absolute(candidates)
 
 
-def resolve_mesh_uri(uri: str, urdf_path: str | Path, search_dirs: Sequence[str | Path]) -> Path:
-    """The mesh file a URDF's ``filename`` refers to.
+def mesh_roots(urdf_path: str | Path, extra_dirs: Sequence[str | Path] = ()) -> list[Path]:
+    """The folders a URDF's meshes may be read from (besides the packages its URIs name).
+
+    Args:
+        urdf_path: the URDF file.
+        extra_dirs: folders given by the user (``--package-dir``).
+
+    Returns:
+        Absolute folders: ``extra_dirs``, ``ROS_PACKAGE_PATH``'s entries, ``AMENT_PREFIX_PATH``'s
+        entries with ``/share``, the URDF's folder, and the package holding the URDF (the
+        nearest folder at or above it with a ``package.xml``), if any. A ``package://NAME/…``
+        URI may also read inside the package folder it resolves to.
+    """
+    folder = Path(os.path.abspath(urdf_path)).parent
+    package = next((d for d in (folder, *folder.parents) if (d / "package.xml").is_file()), None)
+    return _unique_absolute([*_given_dirs(extra_dirs), folder, *([package] if package else [])])
+
+
+def resolve_mesh_uri(
+    uri: str,
+    urdf_path: str | Path,
+    search_dirs: Sequence[str | Path],
+    *,
+    allowed: Sequence[str | Path] | None = None,
+) -> Path:
+    """The mesh file a URDF's ``filename`` refers to, if it lies inside the allowed folders.
 
     Args:
         uri: ``package://NAME/rest`` (or ``model://``), ``file:///abs/path``, a path relative
@@ -84,13 +115,31 @@ def resolve_mesh_uri(uri: str, urdf_path: str | Path, search_dirs: Sequence[str 
         urdf_path: the URDF file that names the mesh.
         search_dirs: the package folders, as from :func:`package_search_dirs`; a relative path
             not next to the URDF is looked for in them too (as Pinocchio does).
+        allowed: the folders the mesh may be read from, as from :func:`mesh_roots`; ``None``:
+            ``search_dirs`` except the URDF's folder's ancestors, plus the URDF's folder and
+            its package. A ``package://`` URI may also read inside the package it resolves to.
 
     Returns:
-        The absolute path of an existing file.
+        The real path (symlinks resolved) of an existing file inside the allowed folders.
 
     Raises:
+        MeshOutsideFoldersError: the file lies outside the allowed folders (compared as real
+            paths); the message names the URI and the allowed folders.
         MeshNotFoundError: no such file, naming the URI, the URDF and the folders searched.
     """
+    return _resolve(uri, urdf_path, search_dirs, allowed)[0]
+
+
+def _resolve(
+    uri: str,
+    urdf_path: str | Path,
+    search_dirs: Sequence[str | Path],
+    allowed: Sequence[str | Path] | None,
+) -> tuple[Path, list[Path]]:
+    """:func:`resolve_mesh_uri`, and the folders that file may read from (its textures)."""
+    if allowed is None:
+        allowed = _default_roots(urdf_path, search_dirs)
+    roots = [Path(os.path.abspath(a)) for a in allowed]
     text = uri.strip()
     urdf_folder = Path(os.path.abspath(urdf_path)).parent
     dirs = [Path(d) for d in search_dirs]
@@ -98,15 +147,16 @@ def resolve_mesh_uri(uri: str, urdf_path: str | Path, search_dirs: Sequence[str 
     if not separator:
         path = Path(text)
         if path.is_absolute():
-            return _existing(path, uri, urdf_path)
+            return _inside(_existing(path, uri, urdf_path), uri, urdf_path, roots), roots
         for folder in [urdf_folder, *dirs]:
             if (folder / path).is_file():
-                return Path(os.path.abspath(folder / path))
+                return _inside(folder / path, uri, urdf_path, roots), roots
         raise MeshNotFoundError(uri, str(urdf_path), [urdf_folder, *dirs], f"no file {text}")
     if scheme == "file":
         # file:///abs/path → /abs/path; a relative file:// path is read from the URDF's folder.
         path = Path(unquote(rest))
-        return _existing(path if path.is_absolute() else urdf_folder / path, uri, urdf_path)
+        path = _existing(path if path.is_absolute() else urdf_folder / path, uri, urdf_path)
+        return _inside(path, uri, urdf_path, roots), roots
     if scheme not in PACKAGE_SCHEMES:
         raise MeshNotFoundError(
             uri,
@@ -114,16 +164,21 @@ def resolve_mesh_uri(uri: str, urdf_path: str | Path, search_dirs: Sequence[str 
             detail=f"the {scheme}:// scheme is not supported (use package://, file:// or a path)",
         )
     name, _, inner = rest.partition("/")
-    if not name or not inner:
+    if not name or not inner or name in (".", ".."):
+        # "package://../x" would make the package folder D/.. an ancestor of D.
         raise MeshNotFoundError(
             uri, str(urdf_path), detail=f"a {scheme}:// URI must read {scheme}://NAME/PATH"
         )
     for folder in dirs:
-        candidate = folder / name / inner
-        if candidate.is_file():
-            return candidate
-        if _is_package(folder, name) and (folder / inner).is_file():
-            return folder / inner
+        # The first existing file is the mesh (as Pinocchio's search goes): if it lies outside
+        # its package and the allowed folders it is refused, not skipped for a later one.
+        pairs = ((folder / name, folder / name / inner), (folder, folder / inner))
+        for package, candidate in pairs:
+            if package == folder and not _is_package(folder, name):
+                continue
+            if candidate.is_file():
+                package_roots = [*roots, package]
+                return _inside(candidate, uri, urdf_path, package_roots), package_roots
     raise MeshNotFoundError(
         uri, str(urdf_path), dirs, f"no package folder {name!r} holding {inner}"
     )
@@ -164,13 +219,21 @@ def load_visual_model(
     path = Path(urdf_path)
     data = _read(path)
     dirs = package_search_dirs(path, extra_dirs)
+    roots = mesh_roots(path, extra_dirs)
     resolved: dict[str, Path] = {}
     missing: list[MeshNotFoundError] = []
     for uri in dict.fromkeys(_visual_meshes(data, str(path))):
         try:
-            resolved[uri] = resolve_mesh_uri(uri, path, dirs)
+            resolved[uri], mesh_folders = _resolve(uri, path, dirs, roots)
+        except MeshOutsideFoldersError:
+            raise  # a refusal, not a missing file: nothing is read
         except MeshNotFoundError as exc:
             missing.append(exc)
+            continue
+        if resolved[uri].suffix.lower() == ".dae":
+            # The viewer also reads (and sends) the images a Collada file names as textures.
+            for texture in _dae_textures(resolved[uri]):
+                _inside(texture, f"{uri} (texture {texture})", path, mesh_folders)
     if missing:
         first = missing[0]
         raise MeshNotFoundError(
@@ -194,6 +257,74 @@ def load_visual_model(
 # -- helpers -------------------------------------------------------------------------------------
 def _env_paths(variable: str) -> list[str]:
     return [entry for entry in os.environ.get(variable, "").split(os.pathsep) if entry]
+
+
+def _given_dirs(extra_dirs: Sequence[str | Path]) -> list[Path]:
+    """The user's folders, then ``ROS_PACKAGE_PATH``'s, then ``AMENT_PREFIX_PATH``'s shares."""
+    dirs = [Path(d).expanduser() for d in extra_dirs]
+    dirs += [Path(p) for p in _env_paths("ROS_PACKAGE_PATH")]
+    dirs += [Path(p) / "share" for p in _env_paths("AMENT_PREFIX_PATH")]
+    return dirs
+
+
+def _unique_absolute(folders: Sequence[Path]) -> list[Path]:
+    seen: set[Path] = set()
+    unique = []
+    for folder in folders:
+        absolute = Path(os.path.abspath(folder))
+        if absolute not in seen:
+            seen.add(absolute)
+            unique.append(absolute)
+    return unique
+
+
+def _default_roots(urdf_path: str | Path, search_dirs: Sequence[str | Path]) -> list[Path]:
+    """``search_dirs`` less the URDF's folder's ancestors, plus the URDF's folder and package."""
+    folder = Path(os.path.abspath(urdf_path)).parent
+    ancestors = {folder, *folder.parents}
+    given = [d for d in _unique_absolute([Path(d) for d in search_dirs]) if d not in ancestors]
+    return _unique_absolute([*given, *mesh_roots(urdf_path)])
+
+
+def _inside(path: Path, uri: str, urdf_path: str | Path, roots: Sequence[Path]) -> Path:
+    """The real path of ``path`` if it lies inside one of ``roots`` (real paths too)."""
+    real = Path(os.path.realpath(path))
+    for root in roots:
+        if real.is_relative_to(os.path.realpath(root)):
+            return real
+    raise MeshOutsideFoldersError(uri, str(urdf_path), str(real), [str(r) for r in roots])
+
+
+def _dae_textures(dae: Path) -> list[Path]:
+    """The image files a Collada file's ``library_images`` names, as Pinocchio's viewer opens
+    them (relative to the file's folder); ``[]`` if it names none or cannot be parsed."""
+    try:
+        with dae.open("rb") as f:
+            if b"library_images" not in f.read():
+                return []  # the common case: no need to parse a large mesh
+        texts: list[str] = []
+        depth, inside = 0, False
+        for event, element in ET.iterparse(dae, events=("start", "end")):
+            local = element.tag.rpartition("}")[2]
+            if event == "start":
+                depth += 1
+                inside = inside or (depth == 2 and local == "library_images")
+                continue
+            depth -= 1
+            if inside and "init_from" in local and element.text:
+                texts.append(element.text)
+            if depth == 1 and local == "library_images":
+                inside = False
+            if depth == 1:
+                element.clear()
+    except (ET.ParseError, OSError):
+        return []  # Pinocchio cannot read it either (and then reads no texture)
+    paths = []
+    for text in texts:
+        for candidate in dict.fromkeys((text, text.strip())):
+            image = Path(candidate)
+            paths.append(image if image.is_absolute() else dae.parent / image)
+    return paths
 
 
 def _existing(path: Path, uri: str, urdf_path: str | Path) -> Path:

@@ -9,9 +9,10 @@ import pinocchio as pin
 import pytest
 
 from kinframe import KinframeError, Robot
-from kinframe.exceptions import MeshNotFoundError
+from kinframe.exceptions import MeshNotFoundError, MeshOutsideFoldersError
 from kinframe.packages import (
     load_visual_model,
+    mesh_roots,
     package_search_dirs,
     resolve_mesh_uri,
     visual_mesh_uris,
@@ -176,11 +177,12 @@ def test_relative_paths_and_file_uris(tmp_path):
     obj = write_triangle_obj(tmp_path / "robot" / "meshes" / "tri.obj")
     stl = write_cube_stl(tmp_path / "shared" / "cube.stl", 0.05)
     urdf = write_arm(tmp_path / "robot" / "arm.urdf", "meshes/tri.obj", f"file://{stl}")
-    base, arm = build(urdf).geometryObjects
+    # The absolute file:// mesh is outside the URDF's folder: readable once its folder is given.
+    base, arm = build(urdf, [tmp_path / "shared"]).geometryObjects
     assert (Path(base.meshPath), Path(arm.meshPath)) == (obj, stl)
     np.testing.assert_allclose(mesh_extent(base)[:2], [0.3, 0.3], atol=1e-7)
     # An absolute path, a relative file:// path, and a relative path found in a package folder.
-    assert resolve_mesh_uri(str(stl), urdf, []) == stl
+    assert resolve_mesh_uri(str(stl), urdf, [tmp_path / "shared"]) == stl
     assert resolve_mesh_uri("file://meshes/tri.obj", urdf, []) == obj
     assert resolve_mesh_uri("cube.stl", urdf, [tmp_path / "shared"]) == stl
 
@@ -267,3 +269,163 @@ def test_upkie_description_from_pypi_finds_its_package_meshes():
     package = Path(upkie.PATH)
     meshes = {Path(g.meshPath) for g in geometry.geometryObjects if g.meshPath.endswith(".stl")}
     assert meshes == {package / u.removeprefix("package://upkie_description/") for u in uris}
+
+
+# -- meshes are read only from inside the folders the robot was loaded from ----------------------
+@pytest.fixture
+def secret(tmp_path):
+    """tmp/secret.obj next to the workspace: a file no mesh URI of the arm may reach."""
+    return write_triangle_obj(tmp_path / "secret.obj")
+
+
+def assert_refused(caught, uri: str, secret: Path, allowed: list[Path]) -> None:
+    error = caught.value
+    message = str(error)
+    assert isinstance(error, MeshNotFoundError) and "\n" not in message
+    assert error.uri == uri and error.path == str(secret.resolve())
+    assert message.startswith(f"mesh {uri!r} of ") and " refused: it resolves to " in message
+    for folder in allowed:
+        assert str(folder) in error.allowed and str(folder) in message
+    assert "--package-dir DIR" in message
+
+
+@pytest.mark.parametrize(
+    "uri",
+    [
+        "package://arm_description/../../../secret.obj",
+        "package://arm_description/meshes/../../../../secret.obj",
+        "../../../../secret.obj",
+        "file://../../../../secret.obj",
+        "{secret}",
+        "file://{secret}",
+    ],
+)
+def test_a_mesh_path_that_climbs_out_of_the_package_is_refused(workspace, secret, uri):
+    package, _ = workspace
+    uri = uri.format(secret=secret)
+    base = "package://arm_description/meshes/base.stl"
+    moved = write_arm(package / "urdf" / "bad.urdf", base, uri)
+    with pytest.raises(MeshOutsideFoldersError) as caught:
+        build(moved)
+    # The URDF's folder, and the package found for package:// URIs, are what is allowed.
+    allowed = [package / "urdf"] + ([package] if uri.startswith("package://") else [])
+    assert_refused(caught, uri, secret, allowed)
+    # resolve_mesh_uri applies the same rule over package_search_dirs (which holds / itself).
+    with pytest.raises(MeshOutsideFoldersError):
+        resolve_mesh_uri(uri, moved, package_search_dirs(moved))
+
+
+def test_a_symlink_out_of_the_package_is_refused(workspace, secret):
+    package, urdf = workspace
+    (package / "meshes" / "arm.stl").unlink()
+    (package / "meshes" / "arm.stl").symlink_to(secret)
+    with pytest.raises(MeshOutsideFoldersError) as caught:
+        build(urdf)
+    assert_refused(caught, "package://arm_description/meshes/arm.stl", secret, [package])
+    # A symlinked folder too: the real paths are compared.
+    (package / "meshes" / "arm.stl").unlink()
+    (secret.parent / "outside").mkdir()
+    write_cube_stl(secret.parent / "outside" / "arm.stl", 0.02)
+    (package / "linked").symlink_to(secret.parent / "outside")
+    linked = write_arm(
+        package / "urdf" / "linked.urdf",
+        "package://arm_description/meshes/base.stl",
+        "package://arm_description/linked/arm.stl",
+    )
+    with pytest.raises(MeshOutsideFoldersError, match="outside/arm.stl, outside the folders"):
+        build(linked)
+    # Giving that folder allows it.
+    assert build(linked, [secret.parent / "outside"]).ngeoms == 2
+
+
+def test_package_name_dot_dot_is_not_a_package(workspace, secret):
+    package, _ = workspace
+    urdf = write_arm(package / "urdf" / "dots.urdf", "package://../secret.obj", "package://./x")
+    with pytest.raises(MeshNotFoundError, match="must read package://NAME/PATH"):
+        build(urdf)
+
+
+def test_meshes_inside_the_allowed_folders_still_load(workspace, tmp_path):
+    package, _ = workspace
+    (package / "package.xml").write_text("<package><name>arm_description</name></package>")
+    # ../meshes from urdf/ stays inside the URDF's package (the folder with package.xml);
+    # package:// into another package of the workspace resolves through the ancestors.
+    other = tmp_path / "ws" / "src" / "other_description"
+    write_cube_stl(other / "meshes" / "arm.stl", 0.03)
+    mixed = write_arm(
+        package / "urdf" / "mixed.urdf",
+        "../meshes/base.stl",
+        "package://other_description/meshes/arm.stl",
+    )
+    assert mesh_roots(mixed) == [package / "urdf", package]
+    base, arm = build(mixed).geometryObjects
+    assert Path(base.meshPath) == package / "meshes" / "base.stl"
+    assert Path(arm.meshPath) == other / "meshes" / "arm.stl"
+    np.testing.assert_allclose(mesh_extent(arm), [0.12, 0.06, 0.06], atol=1e-7)  # scale 2 1 1
+    # A package folder that is itself a symlink (a workspace linking a checkout) is the package.
+    checkout = tmp_path / "checkouts" / "linked_description"
+    write_cube_stl(checkout / "meshes" / "base.stl", 0.05)
+    (tmp_path / "ws" / "src" / "linked_description").symlink_to(checkout)
+    linked = write_arm(
+        package / "urdf" / "linked.urdf",
+        "package://linked_description/meshes/base.stl",
+        "package://arm_description/meshes/arm.stl",
+    )
+    assert Path(build(linked).geometryObjects[0].meshPath) == checkout / "meshes" / "base.stl"
+    # Without a package.xml the URDF's folder alone is allowed: ../meshes is refused.
+    (package / "package.xml").unlink()
+    with pytest.raises(MeshOutsideFoldersError):
+        build(mixed)
+
+
+def test_ros_package_path_entries_are_allowed_folders(workspace, tmp_path, monkeypatch, secret):
+    package, urdf = workspace
+    moved = write_arm(tmp_path / "elsewhere" / "arm.urdf", *visual_mesh_uris(urdf))
+    monkeypatch.setenv("ROS_PACKAGE_PATH", str(package.parent))
+    assert package.parent in mesh_roots(moved)
+    assert build(moved).ngeoms == 2
+    # Inside a search root but out of the package: still inside the root, so allowed.
+    write_cube_stl(package.parent / "common" / "arm.stl", 0.02)
+    across = write_arm(
+        tmp_path / "elsewhere" / "across.urdf",
+        "package://arm_description/meshes/base.stl",
+        "package://arm_description/../common/arm.stl",
+    )
+    assert build(across).ngeoms == 2
+    # One level further up leaves the root.
+    up = write_arm(
+        tmp_path / "elsewhere" / "up.urdf",
+        "package://arm_description/meshes/base.stl",
+        "package://arm_description/../../../secret.obj",
+    )
+    with pytest.raises(MeshOutsideFoldersError, match=f"resolves to {secret.resolve()}, "):
+        build(up)
+
+
+DAE = """<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <library_images><image id="skin"><init_from>{image}</init_from></image></library_images>
+  <library_geometries/>
+</COLLADA>
+"""
+
+
+def test_a_collada_texture_outside_the_package_is_refused(workspace, secret):
+    package, _ = workspace
+    (secret.parent / "secret.png").write_bytes(b"\x89PNG not really")
+    (package / "meshes" / "skin.png").write_bytes(b"\x89PNG not really")
+    (package / "meshes" / "bad.dae").write_text(DAE.format(image="../../../../secret.png"))
+    bad = write_arm(
+        package / "urdf" / "dae.urdf",
+        "package://arm_description/meshes/base.stl",
+        "package://arm_description/meshes/bad.dae",
+    )
+    with pytest.raises(MeshOutsideFoldersError) as caught:
+        build(bad)
+    assert caught.value.path == str((secret.parent / "secret.png").resolve())
+    assert "(texture " in str(caught.value) and str(package) in caught.value.allowed
+    # The viewer reads textures relative to the .dae: one next to it is fine.
+    from kinframe.packages import _dae_textures
+
+    (package / "meshes" / "good.dae").write_text(DAE.format(image="skin.png"))
+    assert _dae_textures(package / "meshes" / "good.dae") == [package / "meshes" / "skin.png"]

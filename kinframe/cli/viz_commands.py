@@ -7,10 +7,15 @@
     kinframe view ur5 --zmq-url tcp://127.0.0.1:6000      # a running meshcat-server
     kinframe view my_robot.urdf --package-dir ~/ws/src    # where package://NAME/... lives
     kinframe view my_robot.urdf --no-visuals              # no meshes: the kinematic skeleton
+    kinframe view ur5 --host 0.0.0.0                      # share the page with other machines
 
 Without ``--zmq-url`` the command starts its own meshcat server, prints the viewer URL and
 serves until Ctrl-C. With ``--zmq-url`` it sends the scene to that server and returns (the
 server keeps the scene). ``--screenshot`` saves a PNG with headless Chromium and returns.
+
+The server kinframe starts serves the page on 127.0.0.1 only. ``--host ADDR`` serves it on
+ADDR instead (``0.0.0.0``: every interface), after a warning: whoever can reach ADDR gets the
+whole scene, mesh files included, without authentication.
 
 Meshes named ``package://NAME/...`` are looked for in the ``--package-dir`` folders, then
 ``ROS_PACKAGE_PATH``, then the URDF's own folder and its ancestors (see :mod:`kinframe.packages`);
@@ -116,6 +121,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--port", type=int, help="web port of the server kinframe starts (default: from 7000)"
     )
     p.add_argument(
+        "--host",
+        metavar="ADDR",
+        help="serve the page of the server kinframe starts on ADDR (0.0.0.0: every interface) "
+        "instead of 127.0.0.1: anyone who can reach ADDR then sees the whole scene, mesh files "
+        "included, without authentication",
+    )
+    p.add_argument(
         "--timeout",
         type=float,
         default=5.0,
@@ -138,6 +150,11 @@ def cmd_view(args: argparse.Namespace) -> int:
             "--port is for the server kinframe starts; with --zmq-url the running server "
             "already has its port: drop one of them"
         )
+    if args.zmq_url is not None and args.host is not None:
+        raise KinframeError(
+            "--host is for the server kinframe starts; with --zmq-url the running server "
+            "already listens where it was started: drop one of them"
+        )
     robot = robot_from_args(args)
     _, q = joint_values_from_args(robot, args.q, "--q")
     frames = ["all"] if args.frames == "all" else list(args.frame)
@@ -157,14 +174,18 @@ def cmd_view(args: argparse.Namespace) -> int:
         print(held)
 
     from kinframe.viz import Viewer
+    from kinframe.viz.server import LOCAL_HOST, is_loopback
 
     viewer = Viewer(
         robot,
         zmq_url=args.zmq_url,
         port=args.port,
+        host=LOCAL_HOST if args.host is None else args.host,
         visuals=not args.no_visuals,
         timeout=args.timeout,
     )
+    if viewer.server is not None and not is_loopback(viewer.server.host):
+        print(_exposure_warning(viewer.server.host, viewer.server.port), file=sys.stderr)
     try:
         viewer.show(q)
         if frames:
@@ -204,6 +225,17 @@ def cmd_view(args: argparse.Namespace) -> int:
         raise KinframeError("the meshcat server stopped unexpectedly")
     finally:
         viewer.close()
+
+
+def _exposure_warning(host: str, port: int) -> str:
+    """One line: what serving the page on a non-loopback ``host`` gives away, and to whom."""
+    from kinframe.viz.server import is_wildcard
+
+    where = f"any address of this machine ({host})" if is_wildcard(host) else host
+    return (
+        f"warning: --host {host}: the viewer's whole scene, mesh files included, is served "
+        f"without authentication to anyone who can reach {where} on port {port}"
+    )
 
 
 def _add_ellipsoid(viewer, robot, q: np.ndarray, kind: str) -> None:

@@ -65,6 +65,8 @@ class Viewer:
         zmq_url: address of a running meshcat server (``meshcat-server`` prints it); ``None``
             starts a server owned by this viewer and stopped by :meth:`close`.
         port: web port when starting a server (``None``: the first free one from 7000).
+        host: address the server it starts serves the page on (default 127.0.0.1, this
+            machine only; see :class:`~kinframe.viz.server.MeshcatServer`).
         open: open the viewer page in the default web browser.
         visuals: draw the robot's visual geometry (``robot.visual_model``, whose meshes are
             found as :mod:`kinframe.packages` describes). Without geometry (``False``, or a URDF
@@ -87,6 +89,7 @@ class Viewer:
         *,
         zmq_url: str | None = None,
         port: int | None = None,
+        host: str = "127.0.0.1",
         open: bool = False,
         visuals: bool = True,
         skeleton: bool | None = None,
@@ -98,7 +101,7 @@ class Viewer:
         self.root = root.strip("/")
         self.server: MeshcatServer | None = None
         if zmq_url is None:
-            self.server = MeshcatServer(port=port)
+            self.server = MeshcatServer(port=port, host=host)
             zmq_url = self.server.zmq_url
         self._window = None
         try:

@@ -14,11 +14,39 @@ from kinframe.viz import MeshcatServer, find_chromium
 
 
 @pytest.fixture(scope="session")
-def meshcat_server() -> Iterator[MeshcatServer]:
-    """A real meshcat server shared by the viewer tests, stopped (process group) at the end."""
+def shared_meshcat_server() -> Iterator[MeshcatServer]:
+    """One real meshcat server for the session, stopped (process group) at the end."""
     server = MeshcatServer()
     yield server
     server.stop()
+
+
+@pytest.fixture
+def meshcat_server(shared_meshcat_server: MeshcatServer) -> MeshcatServer:
+    """The shared server with an empty scene, as a fresh server would have.
+
+    A viewer clears only its own subtree: an animation, camera or grid property set by an
+    earlier test (all stored outside ``/meshcat/kinframe``) would otherwise show up in a later
+    test's page or scene, so each test's result would depend on the order.
+    """
+    clear_scene(shared_meshcat_server.zmq_url)
+    return shared_meshcat_server
+
+
+def clear_scene(zmq_url: str, timeout: float = 5.0) -> None:
+    """Empty the whole scene tree of the meshcat server at ``zmq_url`` (``delete`` of ``/``)."""
+    import zmq
+
+    sock = zmq.Context.instance().socket(zmq.REQ)
+    sock.setsockopt(zmq.LINGER, 0)
+    sock.setsockopt(zmq.RCVTIMEO, int(timeout * 1000))
+    try:
+        sock.connect(zmq_url)
+        # An empty path makes meshcat's server replace its tree by a new, empty one.
+        sock.send_multipart([b"delete", b"", b""])
+        assert sock.recv() == b"ok"
+    finally:
+        sock.close()
 
 
 @pytest.fixture(scope="session")

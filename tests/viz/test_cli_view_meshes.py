@@ -196,3 +196,26 @@ def test_upkie_description_from_pypi_shows_its_meshes(kinframe_main, capsys, mes
     for gid, geom in enumerate(geometry.geometryObjects):
         T = local(scene, f"{PREFIX}/robot/visuals/{geom.name}")
         np.testing.assert_allclose(T[:3, 3], gdata.oMg[gid].translation, atol=1e-6)
+
+
+def test_a_mesh_outside_the_package_is_refused_before_any_server_starts(broken, tmp_path):
+    urdf, packages = broken
+    secret = tmp_path / "secret.stl"
+    write_cube_stl(secret, 0.2)
+    # Climbing out of the package, and out of the URDF's folder: both found, both refused.
+    for uri in ("package://gripper_meshes/../../secret.stl", "../secret.stl"):
+        escaping = urdf.with_name("escaping.urdf")
+        escaping.write_text(BROKEN.replace("package://gripper_meshes/base.stl", uri))
+        result = subprocess.run(
+            [sys.executable, "-c", RUNNER, "view", escaping, "--package-dir", packages],
+            capture_output=True,
+            text=True,
+            timeout=60,
+            cwd=tmp_path,
+        )
+        assert result.returncode == EXIT_ERROR and result.stdout == ""
+        assert result.stderr.count("\n") == 1 and "Traceback" not in result.stderr
+        assert result.stderr.startswith(
+            f"kinframe: error: mesh {uri!r} of {escaping} refused: it resolves to {secret}, "
+            f"outside the folders meshes may be read from ({packages}, {urdf.parent}"
+        ), result.stderr
