@@ -1,5 +1,5 @@
-"""The corpus of robots the corpus tests run on (imported by tests/test_corpus.py and
-tests/viz/test_corpus_view.py through :func:`load`; not a test module itself)."""
+"""The corpus of robots the corpus tests run on: a test that takes ``corpus_case`` runs once per
+robot (see ``pytest_generate_tests`` in tests/conftest.py). Not a test module itself."""
 
 from __future__ import annotations
 

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
+import sys
 from functools import cache
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -95,3 +98,27 @@ def finger_optimum() -> tuple[float, float]:
         centre, half = np.array(best), half / 20
     q = np.array([0.0, *centre])
     return p_of(*centre), float(np.linalg.norm(finger.fk(q)[:2, 3]))
+
+
+def _corpus_module():
+    """tests/_corpus.py, loaded once (the suite imports test files by path, not as a package)."""
+    name = "kinframe_test_corpus"
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, Path(__file__).with_name("_corpus.py"))
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module  # dataclasses look their module up there
+        spec.loader.exec_module(module)
+    return sys.modules[name]
+
+
+def pytest_generate_tests(metafunc):
+    """A test that takes ``corpus_case`` runs once per robot of the corpus (tests/_corpus.py)."""
+    if "corpus_case" in metafunc.fixturenames:
+        corpus = _corpus_module()
+        metafunc.parametrize("corpus_case", corpus.CORPUS, ids=corpus.IDS)
+
+
+@pytest.fixture(scope="session")
+def corpus():
+    """The corpus module: ``CORPUS`` (every robot the corpus tests run on) and ``Case``."""
+    return _corpus_module()

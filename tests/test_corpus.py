@@ -12,10 +12,7 @@ joint vectors match ``joint_names``.
 from __future__ import annotations
 
 import functools
-import importlib.util
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -26,48 +23,33 @@ from kinframe.exceptions import KinframeError
 from kinframe.registry import example_robot_data_names, example_robot_data_unloadable
 
 
-def _load_corpus():
-    """tests/_corpus.py, loaded once (the suite imports test files by path, not as a package)."""
-    if "kinframe_test_corpus" not in sys.modules:
-        path = Path(__file__).with_name("_corpus.py")
-        spec = importlib.util.spec_from_file_location("kinframe_test_corpus", path)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[spec.name] = module  # dataclasses look their module up there
-        spec.loader.exec_module(module)
-    return sys.modules["kinframe_test_corpus"]
-
-
-_corpus = _load_corpus()
-Case, CORPUS, IDS = _corpus.Case, _corpus.CORPUS, _corpus.IDS
-
-
 @functools.cache
-def _loaded(case: Case) -> kinframe.Robot | KinframeError:
+def _loaded(corpus_case) -> kinframe.Robot | KinframeError:
     try:
-        return case.load()
+        return corpus_case.load()
     except KinframeError as exc:
         return exc
 
 
-def _robot(case: Case) -> kinframe.Robot:
-    robot = _loaded(case)
+def _robot(corpus_case) -> kinframe.Robot:
+    robot = _loaded(corpus_case)
     if isinstance(robot, KinframeError):
         pytest.skip(f"refused (checked in test_loads_or_is_refused_in_one_line): {robot}")
     return robot
 
 
-def _bare_model(case: Case, robot: kinframe.Robot) -> pin.Model:
+def _bare_model(corpus_case, robot: kinframe.Robot) -> pin.Model:
     """The same URDF built by bare Pinocchio, with kinframe's held joints held too.
 
     Mimic joints as Pinocchio builds them; where it cannot (a mimic joint before its leader in
     the tree), as independent joints, as kinframe does and says in ``robot.notes``.
     """
-    root = (pin.JointModelFreeFlyer(),) if case.floating_base else ()
+    root = (pin.JointModelFreeFlyer(),) if corpus_case.floating_base else ()
     try:
-        model = pin.buildModelFromUrdf(str(case.urdf), *root, mimic=True)
+        model = pin.buildModelFromUrdf(str(corpus_case.urdf), *root, mimic=True)
     except ValueError as exc:
         assert "mimic" in str(exc) and any("mimic" in n for n in robot.notes)
-        model = pin.buildModelFromUrdf(str(case.urdf), *root)
+        model = pin.buildModelFromUrdf(str(corpus_case.urdf), *root)
     if robot.held_joints:
         ids = [model.getJointId(n) for n in robot.held_joints]
         model = pin.buildReducedModel(model, ids, pin.neutral(model))
@@ -101,27 +83,26 @@ def _random_values(robot: kinframe.Robot, seed: int) -> np.ndarray:
     return robot.values_from_q(robot.random_configuration(rng))
 
 
-def test_the_corpus_covers_the_edges():
+def test_the_corpus_covers_the_edges(corpus):
     kinds = set()
-    for case in CORPUS:
-        robot = _loaded(case)
+    for c in corpus.CORPUS:
+        robot = _loaded(c)
         if not isinstance(robot, KinframeError):
             kinds |= {j.kind for j in robot.joints}
     assert {"revolute", "continuous", "prismatic", "mimic", "floating"} <= kinds
-    assert any(c.urdf and "package://" in c.urdf.read_text(errors="replace") for c in CORPUS)
-    assert len({c.id.split(":")[0] for c in CORPUS if ":" in c.id} - {"data"}) >= 2
+    assert any(c.urdf and "package://" in c.urdf.read_text(errors="replace") for c in corpus.CORPUS)
+    assert len({c.id.split(":")[0] for c in corpus.CORPUS if ":" in c.id} - {"data"}) >= 2
 
 
-@pytest.mark.parametrize("case", CORPUS, ids=IDS)
-def test_loads_or_is_refused_in_one_line(case):
-    robot = _loaded(case)
+def test_loads_or_is_refused_in_one_line(corpus_case):
+    robot = _loaded(corpus_case)
     if isinstance(robot, KinframeError):
         message = str(robot)
-        assert "\n" not in message and str(case.urdf.name) in message
+        assert "\n" not in message and str(corpus_case.urdf.name) in message
         return
     assert robot.default_frame in robot.frame_names
     assert len(robot.value_names) == robot.n_values == robot.nv
-    assert (robot.base_joint is not None) == case.floating_base
+    assert (robot.base_joint is not None) == corpus_case.floating_base
 
 
 def test_unloadable_example_robot_data_robots_say_why():
@@ -132,10 +113,9 @@ def test_unloadable_example_robot_data_robots_say_why():
         assert "SDF" in reason
 
 
-@pytest.mark.parametrize("case", CORPUS, ids=IDS)
-def test_fk_and_jacobians_equal_bare_pinocchio(case):
-    robot = _robot(case)
-    model = _bare_model(case, robot)
+def test_fk_and_jacobians_equal_bare_pinocchio(corpus_case):
+    robot = _robot(corpus_case)
+    model = _bare_model(corpus_case, robot)
     data = model.createData()
     assert (model.nq, model.nv) == (robot.nq, robot.nv)
     frames = sorted({robot.default_frame, robot.frame_names[-1], robot.frame_names[1]})
@@ -158,14 +138,13 @@ def _chain_dof(robot: kinframe.Robot, frame: str) -> int:
     return int(np.linalg.matrix_rank(J, tol=1e-9))
 
 
-@pytest.mark.parametrize("case", CORPUS, ids=IDS)
-def test_ik_to_fk_generated_targets_passes_an_independent_fk_check(case):
-    robot = _robot(case)
+def test_ik_to_fk_generated_targets_passes_an_independent_fk_check(corpus_case):
+    robot = _robot(corpus_case)
     frame = robot.default_frame
     rank = _chain_dof(robot, frame)
     if rank == 0:
-        pytest.skip(f"{case.id}: nothing moves {frame}")
-    model = _bare_model(case, robot)
+        pytest.skip(f"{corpus_case.id}: nothing moves {frame}")
+    model = _bare_model(corpus_case, robot)
     data = model.createData()
     fid = robot.frame_id(frame)
     full_pose = rank >= 6
@@ -174,7 +153,7 @@ def test_ik_to_fk_generated_targets_passes_an_independent_fk_check(case):
         T = robot.fk(q_goal, frame).copy()
         target = T if full_pose else T[:3, 3]
         result = kinframe.solve_ik(robot, target, frame)
-        assert result.solutions, f"{case.id}: {result.reason}"
+        assert result.solutions, f"{corpus_case.id}: {result.reason}"
         for q in result.solutions[:4]:
             assert robot.within_limits(q, tol=1e-7), robot.limit_violations(q)
             pin.framesForwardKinematics(model, data, robot.check_q(q))
@@ -194,22 +173,21 @@ def _cli_json(capsys, *argv: str) -> tuple[int, dict]:
     return code, (json.loads(out) if out.strip().startswith("{") else {})
 
 
-@pytest.mark.parametrize("case", CORPUS, ids=IDS)
-def test_cli_json_joint_vectors_match_joint_names(case, capsys):
-    robot = _robot(case)
-    extra = ["--floating-base"] if case.floating_base else []
-    code, fk = _cli_json(capsys, "fk", case.name, "--json", *extra)
+def test_cli_json_joint_vectors_match_joint_names(corpus_case, capsys):
+    robot = _robot(corpus_case)
+    extra = ["--floating-base"] if corpus_case.floating_base else []
+    code, fk = _cli_json(capsys, "fk", corpus_case.name, "--json", *extra)
     assert code == 0
     names = fk["joint_names"]
     assert len(fk["q"]) == len(names) and fk["frame"] == robot.default_frame
-    code, jac = _cli_json(capsys, "jacobian", case.name, "--json", *extra)
+    code, jac = _cli_json(capsys, "jacobian", corpus_case.name, "--json", *extra)
     assert code == 0 and jac["joint_names"] == names
     assert len(jac["columns"]) == len(jac["jacobian"][0]) == len(names)
     if _chain_dof(robot, robot.default_frame) == 0:
         return
     # A target from seeded random joint values within the limits the CLI reports (the neutral
     # pose is often a stretched, singular one).
-    _, info = _cli_json(capsys, "info", case.name, "--json", *extra)
+    _, info = _cli_json(capsys, "info", corpus_case.name, "--json", *extra)
     rng = np.random.default_rng(11)
     values = [
         rng.uniform(-np.pi, np.pi)
@@ -218,10 +196,12 @@ def test_cli_json_joint_vectors_match_joint_names(case, capsys):
         for row in info["joints"]
     ]
     q_arg = ["--q", *(f"{v:.12f}" for v in values)] if values else []
-    code, posed = _cli_json(capsys, "fk", case.name, "--json", *q_arg, *extra)
+    code, posed = _cli_json(capsys, "fk", corpus_case.name, "--json", *q_arg, *extra)
     assert code == 0 and len(posed["q"]) == len(names)
     target = [f"{v:.9f}" for v in posed["position"]]
-    code, ik = _cli_json(capsys, "ik", case.name, "--target", *target, "--all", "--json", *extra)
+    code, ik = _cli_json(
+        capsys, "ik", corpus_case.name, "--target", *target, "--all", "--json", *extra
+    )
     assert code == 0, ik.get("reason")
     assert ik["joint_names"] == names and ik["solutions"]
     assert all(len(q) == len(names) for q in ik["solutions"])
