@@ -283,7 +283,8 @@ def _print_state(state, args: argparse.Namespace, extra: dict | None = None) -> 
     if not state.exact:
         off = " ".join(f"{m}=±{n}" for m, n in state.count_bounds.items() if n)
         print(
-            f"  some counts are estimates (a reset cut a move short; off by up to {off}): "
+            f"  some counts are estimates (a reset cut a move short, or the line was disturbed; "
+            f"off by up to {off}): "
             f"moves keep that margin from every limit until the arm is homed"
         )
     joints = ", ".join(f"{name} {value:.4f}" for name, value in state.joints.items())

@@ -148,8 +148,8 @@ class RhinoShell:
         exact = (
             ""
             if state.exact
-            else " (estimate: a reset cut a move short; moves keep a margin from the limits "
-            "until homed)"
+            else " (estimate: a reset cut a move short, or the line was disturbed; moves keep "
+            "a margin from the limits until homed)"
         )
         counts = " ".join(f"{m}={n}" for m, n in state.counts.items())
         self._print(f"counts {counts}{homed}{exact}")

@@ -93,6 +93,15 @@ class Joint:
     offset: float = 0.0
 
     @property
+    def value_units(self) -> tuple[str, ...]:
+        """The unit of each of its values (``"rad"`` or ``"m"``)."""
+        if self.kind in ("floating", "planar", "translation"):
+            return tuple(
+                "m" if n.rsplit(".", 1)[-1] in ("x", "y", "z") else "rad" for n in self.value_names
+            )
+        return (self.unit,) * len(self.value_names)
+
+    @property
     def unit(self) -> str:
         """The unit of its values, for messages (``"rad"``, ``"m"`` or ``"m, rad"``)."""
         if self.kind in ("revolute", "continuous", "spherical"):
@@ -233,6 +242,28 @@ class JointSpace:
             return self._value_index[name]
         except KeyError:
             raise JointNotFoundError(name, list(self.value_names), where=self.name) from None
+
+    def value_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper limits of each joint value [rad or m]; ±inf where there are none.
+
+        A joint value is bounded when its ``q`` entry is that value (revolute, prismatic,
+        translation) and the URDF gives limits; URDF "unbounded" limits (±1.8e308, or anything
+        beyond 1e10) count as none, as do continuous joints and the angles and position of a
+        floating base.
+        """
+        lower = np.full(self.n_values, -np.inf)
+        upper = np.full(self.n_values, np.inf)
+        lo_q, hi_q = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        k = 0
+        for j in self.independent:
+            n = len(j.value_names)
+            if j.kind not in _MANIFOLD_KINDS and n == j.nq:
+                lo, hi = lo_q[j.idx_q : j.idx_q + n], hi_q[j.idx_q : j.idx_q + n]
+                bounded = (np.abs(lo) < 1e10) & (np.abs(hi) < 1e10)
+                lower[k : k + n] = np.where(bounded, lo, -np.inf)
+                upper[k : k + n] = np.where(bounded, hi, np.inf)
+            k += n
+        return lower, upper
 
     # -- conversions ----------------------------------------------------------------------------
     def to_q(self, values: Sequence[float] | np.ndarray) -> np.ndarray:

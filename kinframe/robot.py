@@ -399,6 +399,7 @@ class Robot:
             return rng.uniform(lo, hi)
         # Joint values, then Pinocchio's q: unit pairs and quaternions stay on the manifold.
         values = np.empty(self.n_values)
+        lower, upper = self.joint_space.value_bounds()
         k = 0
         for joint in self.joint_space.independent:
             n = len(joint.value_names)
@@ -411,10 +412,9 @@ class Robot:
                 values[k] = rng.uniform(-np.pi, np.pi)
             elif joint.kind == "planar":
                 values[k : k + n] = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi)]
-            else:  # one q entry per value; "unbounded" URDF limits are ±1.8e308, not inf
-                low = self.model.lowerPositionLimit[joint.idx_q : joint.idx_q + n]
-                high = self.model.upperPositionLimit[joint.idx_q : joint.idx_q + n]
-                bounded = (np.abs(low) < 1e10) & (np.abs(high) < 1e10)
+            else:  # within the limits; [−1, 1] where the URDF gives none
+                low, high = lower[k : k + n], upper[k : k + n]
+                bounded = np.isfinite(low) & np.isfinite(high)
                 values[k : k + n] = rng.uniform(
                     np.where(bounded, low, -1), np.where(bounded, high, 1)
                 )

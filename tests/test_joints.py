@@ -187,3 +187,16 @@ def test_a_robot_by_name_is_its_urdf_by_path():
         assert by_name.frame_names == by_path.frame_names
         q = by_name.random_configuration(0)
         np.testing.assert_allclose(by_name.fk(q), by_path.fk(q, by_name.default_frame))
+
+
+def test_value_bounds_are_the_urdf_limits_of_plain_values_only(solo_floating, pendulum):
+    lower, upper = solo_floating.joint_space.value_bounds()
+    assert np.all(np.isinf(lower[:6])) and np.all(np.isinf(upper[:6]))  # the free base
+    rhino = kinframe.load_robot("rhino_xr")
+    lo, hi = rhino.joint_space.value_bounds()
+    np.testing.assert_array_equal(lo, rhino.lower)
+    np.testing.assert_array_equal(hi, rhino.upper)
+    lo, hi = pendulum.joint_space.value_bounds()  # continuous: no limits
+    assert np.all(np.isinf(lo)) and np.all(np.isinf(hi))
+    units = [u for j in solo_floating.joint_space.independent for u in j.value_units]
+    assert units[:6] == ["m", "m", "m", "rad", "rad", "rad"] and set(units[6:]) == {"rad"}

@@ -21,7 +21,6 @@ import numpy as np
 
 from kinframe.cli._format import add_json_flag, fmt_vector, parse_number
 from kinframe.exceptions import ConfigurationError, KinframeError
-from kinframe.joints import Joint
 from kinframe.robot import Robot, load_robot
 
 __all__ = [
@@ -226,35 +225,26 @@ def held_json(robot: Robot, args: argparse.Namespace) -> dict[str, object]:
 def value_table(robot: Robot) -> list[dict[str, object]]:
     """One row per joint value: ``name``, ``joint``, ``kind``, ``unit``, ``lower``, ``upper``.
 
-    Limits are ``None`` where the joint has none (continuous joints, a floating base).
+    Limits are ``None`` where the joint has none (continuous joints, a floating base; see
+    :meth:`kinframe.joints.JointSpace.value_bounds`).
     """
+    lower, upper = robot.joint_space.value_bounds()
     rows = []
-    lower, upper = robot.lower, robot.upper
     for joint in robot.joint_space.independent:
-        for k, name in enumerate(joint.value_names):
-            lo = hi = None
-            if joint.kind in ("revolute", "prismatic") and joint.nq == 1:
-                lo, hi = float(lower[joint.idx_q]), float(upper[joint.idx_q])
-                if not (math.isfinite(lo) and math.isfinite(hi)) or hi - lo > 1e10:
-                    lo = hi = None
+        for name, unit in zip(joint.value_names, joint.value_units, strict=True):
+            i = len(rows)
+            bounded = math.isfinite(lower[i]) and math.isfinite(upper[i])
             rows.append(
                 {
                     "name": name,
                     "joint": joint.name,
                     "kind": joint.kind,
-                    "unit": _unit(joint, k),
-                    "lower": lo,
-                    "upper": hi,
+                    "unit": unit,
+                    "lower": float(lower[i]) if bounded else None,
+                    "upper": float(upper[i]) if bounded else None,
                 }
             )
     return rows
-
-
-def _unit(joint: Joint, k: int) -> str:
-    if joint.kind in ("floating", "planar", "translation"):
-        suffix = joint.value_names[k].rsplit(".", 1)[-1]
-        return "m" if suffix in ("x", "y", "z") else "rad"
-    return joint.unit
 
 
 def parse_joint_values(
