@@ -68,6 +68,10 @@ class EmulatorProcess:
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             stdin=subprocess.DEVNULL,
+            # A session of its own, like a real controller: a terminal's Ctrl-C or hangup goes
+            # to the kinframe session, which stops the motors (Q), not to the emulator. It still
+            # exits with its parent (--parent).
+            start_new_session=True,
         )
         deadline = time.monotonic() + self.startup_timeout
         line = b""

@@ -45,7 +45,9 @@ MOVES = "move 2.9 -2.3 2.3 2.3 3.1\nmove -2.9 0.7 -2.3 -2.3 -3.1\n"
 Q_BOUND = 1.5
 
 
-def _start_session(tmp_path: Path) -> subprocess.Popen:
+def _start_session(tmp_path: Path, job: bool = False) -> subprocess.Popen:
+    """A ``rhino session --emulate``; ``job``: in a process group of its own, as a shell
+    starts a foreground job (a terminal's Ctrl-C and hangup go to the whole group)."""
     command = python_module_command("kinframe.cli", *SESSION)
     command += ["--journal", str(tmp_path / "session.jsonl")]
     command += ["--emulator-dir", str(tmp_path / "emulator")]
@@ -56,6 +58,7 @@ def _start_session(tmp_path: Path) -> subprocess.Popen:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        start_new_session=job,
     )
 
 
@@ -135,14 +138,20 @@ def _assert_stopped_short(tmp_path: Path, records: list, q_before: int) -> None:
     [signal.SIGINT, signal.SIGTERM, signal.SIGHUP, signal.SIGQUIT],
     ids=lambda s: signal.Signals(s).name,
 )
-def test_a_signal_mid_move_stops_every_motor_and_keeps_the_journal(tmp_path, signum):
-    proc = _start_session(tmp_path)
+@pytest.mark.parametrize("target", ["process", "terminal"])
+def test_a_signal_mid_move_stops_every_motor_and_keeps_the_journal(tmp_path, signum, target):
+    # "terminal": the signal goes to the session's whole process group, as a terminal's Ctrl-C
+    # or hangup does; the emulated controller, like a real one, must not be stopped by it.
+    proc = _start_session(tmp_path, job=target == "terminal")
     try:
         proc.stdin.write(MOVES * 20)  # far more than will run; stdin stays open
         proc.stdin.flush()
         _wait(lambda: _moving(tmp_path), 60, "the first move")
         q_before = _commands(tmp_path).count("Q")
-        os.kill(proc.pid, signum)
+        if target == "terminal":
+            os.killpg(proc.pid, signum)
+        else:
+            os.kill(proc.pid, signum)
         took = _wait(lambda: _commands(tmp_path).count("Q") > q_before, 10, "Q")
         code = proc.wait(30)
         err = proc.stderr.read()
