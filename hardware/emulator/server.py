@@ -68,6 +68,23 @@ def _write_state(path: str | None, model: ControllerModel, extra: dict[str, Any]
 _TIOCGEXCL = 0x80045440
 
 
+def _let_host_read(slave: int, timeout: float = 1.0) -> None:
+    """Wait (up to ``timeout`` [s]) until the host has read every reply already written.
+
+    Closing a pty's master discards what its slave side has not read yet: a link closed right
+    after a reply (``--close-after N``) would otherwise lose that reply on a busy machine.
+    """
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            pending = struct.unpack("i", fcntl.ioctl(slave, termios.FIONREAD, b"\0" * 4))[0]
+        except OSError:
+            return
+        if pending == 0:
+            return
+        time.sleep(0.002)
+
+
 def _clear_stale_exclusive(slave: int) -> bool:
     """Clear the slave's TIOCEXCL mark if no process holds its flock. True if cleared."""
     try:
@@ -217,6 +234,7 @@ def serve(
                 _write_state(state, model, {"pty": path, "link": "open"})
                 last_signature = signature
     finally:
+        _let_host_read(slave)
         now = time.monotonic()
         model.advance(now)
         os.close(master)

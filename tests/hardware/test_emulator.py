@@ -148,8 +148,12 @@ def test_fault_flags(emulator):
 def test_close_after_n_commands_ends_the_link_and_the_process(emulator):
     emu = emulator("--close-after", "3")
     with _port(emu) as port:
-        for _ in range(3):
+        for _ in range(2):
             _ask(port, b"A?")
+        # A host slow to read (a busy machine) still gets the last reply before the link ends.
+        port.write(b"A?\r")
+        time.sleep(0.3)
+        assert len(port.read(1)) == 1
         assert emu.wait(5.0) == 0
         with pytest.raises(serial.SerialException):
             port.write(b"A?\r")
