@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+import struct
 import sys
 from functools import cache
 from pathlib import Path
@@ -122,3 +123,23 @@ def pytest_generate_tests(metafunc):
 def corpus():
     """The corpus module: ``CORPUS`` (every robot the corpus tests run on) and ``Case``."""
     return _corpus_module()
+
+
+def _write_cube_stl(path: Path, half: float) -> Path:
+    """A binary STL of the cube [-half, half]³ [m] (12 triangles)."""
+    v = np.array([[x, y, z] for x in (-half, half) for y in (-half, half) for z in (-half, half)])
+    faces = [(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1)]
+    faces += [(2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("wb") as f:
+        f.write(b"\0" * 80 + struct.pack("<I", len(faces)))
+        for a, b, c in faces:
+            normal = np.cross(v[b] - v[a], v[c] - v[a])
+            f.write(struct.pack("<12fH", *normal / np.linalg.norm(normal), *v[a], *v[b], *v[c], 0))
+    return path
+
+
+@pytest.fixture(scope="session")
+def write_cube_stl():
+    """``write_cube_stl(path, half)``: a mesh file for URDFs written by tests."""
+    return _write_cube_stl

@@ -1,7 +1,6 @@
 """Finding a URDF's meshes: package:// URIs by the usual rules, and one-line errors when missing."""
 
 import os
-import struct
 from pathlib import Path
 
 import numpy as np
@@ -38,20 +37,6 @@ ARM = """<?xml version="1.0"?>
 """
 
 
-def write_cube_stl(path: Path, half: float) -> Path:
-    """A binary STL of the cube [-half, half]³ [m] (12 triangles)."""
-    v = np.array([[x, y, z] for x in (-half, half) for y in (-half, half) for z in (-half, half)])
-    faces = [(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1)]
-    faces += [(2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("wb") as f:
-        f.write(b"\0" * 80 + struct.pack("<I", len(faces)))
-        for a, b, c in faces:
-            normal = np.cross(v[b] - v[a], v[c] - v[a])
-            f.write(struct.pack("<12fH", *normal / np.linalg.norm(normal), *v[a], *v[b], *v[c], 0))
-    return path
-
-
 def write_triangle_obj(path: Path) -> Path:
     """A one-triangle Wavefront OBJ spanning x, y ∈ [0, 0.3] [m]."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -81,7 +66,7 @@ def no_ros_environment(monkeypatch):
 
 
 @pytest.fixture
-def workspace(tmp_path):
+def workspace(write_cube_stl, tmp_path):
     """ws/src/arm_description/{urdf/arm.urdf, meshes/base.stl (10 cm), meshes/arm.stl (4 cm)}."""
     package = tmp_path / "ws" / "src" / "arm_description"
     write_cube_stl(package / "meshes" / "base.stl", 0.05)
@@ -141,7 +126,9 @@ def test_ros_package_path_finds_a_package_elsewhere(workspace, tmp_path, monkeyp
     ]
 
 
-def test_user_folders_come_before_ros_package_path(workspace, tmp_path, monkeypatch):
+def test_user_folders_come_before_ros_package_path(
+    write_cube_stl, workspace, tmp_path, monkeypatch
+):
     package, urdf = workspace
     other = tmp_path / "overlay" / "arm_description"
     write_cube_stl(other / "meshes" / "base.stl", 0.25)
@@ -153,7 +140,9 @@ def test_user_folders_come_before_ros_package_path(workspace, tmp_path, monkeypa
     assert mesh_extent(overlaid)[0] == pytest.approx(0.5)
 
 
-def test_a_package_dir_may_be_the_package_itself_or_a_checkout_with_package_xml(tmp_path):
+def test_a_package_dir_may_be_the_package_itself_or_a_checkout_with_package_xml(
+    write_cube_stl, tmp_path
+):
     urdf = write_arm(
         tmp_path / "robots" / "arm.urdf",
         "package://arm_description/meshes/base.stl",
@@ -173,7 +162,7 @@ def test_a_package_dir_may_be_the_package_itself_or_a_checkout_with_package_xml(
         assert paths == [folder / "meshes" / "base.stl", folder / "meshes" / "arm.stl"]
 
 
-def test_relative_paths_and_file_uris(tmp_path):
+def test_relative_paths_and_file_uris(write_cube_stl, tmp_path):
     obj = write_triangle_obj(tmp_path / "robot" / "meshes" / "tri.obj")
     stl = write_cube_stl(tmp_path / "shared" / "cube.stl", 0.05)
     urdf = write_arm(tmp_path / "robot" / "arm.urdf", "meshes/tri.obj", f"file://{stl}")
@@ -315,7 +304,7 @@ def test_a_mesh_path_that_climbs_out_of_the_package_is_refused(workspace, secret
         resolve_mesh_uri(uri, moved, package_search_dirs(moved))
 
 
-def test_a_symlink_out_of_the_package_is_refused(workspace, secret):
+def test_a_symlink_out_of_the_package_is_refused(write_cube_stl, workspace, secret):
     package, urdf = workspace
     (package / "meshes" / "arm.stl").unlink()
     (package / "meshes" / "arm.stl").symlink_to(secret)
@@ -345,7 +334,7 @@ def test_package_name_dot_dot_is_not_a_package(workspace, secret):
         build(urdf)
 
 
-def test_meshes_inside_the_allowed_folders_still_load(workspace, tmp_path):
+def test_meshes_inside_the_allowed_folders_still_load(write_cube_stl, workspace, tmp_path):
     package, _ = workspace
     (package / "package.xml").write_text("<package><name>arm_description</name></package>")
     # ../meshes from urdf/ stays inside the URDF's package (the folder with package.xml);
@@ -378,7 +367,9 @@ def test_meshes_inside_the_allowed_folders_still_load(workspace, tmp_path):
         build(mixed)
 
 
-def test_ros_package_path_entries_are_allowed_folders(workspace, tmp_path, monkeypatch, secret):
+def test_ros_package_path_entries_are_allowed_folders(
+    write_cube_stl, workspace, tmp_path, monkeypatch, secret
+):
     package, urdf = workspace
     moved = write_arm(tmp_path / "elsewhere" / "arm.urdf", *visual_mesh_uris(urdf))
     monkeypatch.setenv("ROS_PACKAGE_PATH", str(package.parent))

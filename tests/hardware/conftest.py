@@ -7,6 +7,7 @@ protocol and the driver are the same as at the real arm's few hundred steps/s.
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from pathlib import Path
 
@@ -48,6 +49,27 @@ def emulator(tmp_path: Path) -> Callable[..., EmulatorProcess]:
 @pytest.fixture
 def journal_path(tmp_path: Path) -> Path:
     return tmp_path / "session.jsonl"
+
+
+def _write_resume_journal(path: Path, **counts: int) -> Path:
+    record = {
+        "t": 0,
+        "seq": 1,
+        "session": "earlier",
+        "kind": "close",
+        "clean": True,
+        "homed": True,
+        "counts": {**dict.fromkeys("FEDCBA", 0), **counts},
+    }
+    path.write_text(json.dumps(record) + "\n")
+    return path
+
+
+@pytest.fixture(scope="session")
+def resume_journal() -> Callable[..., Path]:
+    """``resume_journal(path, A=…)``: a journal whose last session closed cleanly and homed, at
+    zero counts unless given (so a ``resume=True`` session needs no homing)."""
+    return _write_resume_journal
 
 
 @pytest.fixture

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import time
 
 import numpy as np
@@ -261,21 +260,10 @@ def test_world_moves_on_estimates_keep_the_margin_too(homed):
     assert emu.commands() == before
 
 
-def test_resume_refuses_counts_beyond_the_register_range(emulator, rhino, journal_path):
-    journal_path.write_text(
-        json.dumps(
-            {
-                "t": 0,
-                "seq": 1,
-                "session": "earlier",
-                "kind": "close",
-                "clean": True,
-                "homed": True,
-                "counts": {**dict.fromkeys("FEDCB", 0), "A": -9223372036854775808},
-            }
-        )
-        + "\n"
-    )
+def test_resume_refuses_counts_beyond_the_register_range(
+    emulator, rhino, journal_path, resume_journal
+):
+    resume_journal(journal_path, A=-9223372036854775808)
     emu = emulator()
     with pytest.raises(RhinoError, match=r"not whole counts within ±32767; home the arm"):
         RhinoArm(emu.port, journal=journal_path, resume=True, robot=rhino).open()

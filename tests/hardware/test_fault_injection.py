@@ -14,7 +14,6 @@ fall, is the same on every run; at 2·10⁴ steps/s garbles also hit registers t
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
@@ -38,21 +37,6 @@ PATIENT_LINK = LinkSettings(timeout=0.3, retries=6, reset_settle=0.02)
 #: Stalls (the gripper closing) are 0.2 s without progress: a loaded machine must not fake one.
 SWEEP_MOTION = MotionSettings(poll_interval=0.001, stall_time=0.2)
 MOVES = ([0.4, -0.7, 0.9, 0.3, -0.5], [-0.6, -1.2, 1.4, -0.4, 0.8, 0.02])
-
-
-def _resume_journal(path: Path) -> Path:
-    """A journal whose last session closed cleanly at zero counts (so no homing is needed)."""
-    record = {
-        "t": 0,
-        "seq": 1,
-        "session": "earlier",
-        "kind": "close",
-        "clean": True,
-        "homed": True,
-        "counts": dict.fromkeys("FEDCBA", 0),
-    }
-    path.write_text(json.dumps(record) + "\n")
-    return path
 
 
 def _wait(predicate, what: str, timeout: float = 20.0) -> None:
@@ -92,10 +76,10 @@ def _kinframe(*argv: str, **kwargs) -> subprocess.Popen:
 
 
 def test_a_second_session_is_refused_naming_the_first_which_stays_exact(
-    emulator, tmp_path, rhino, true_counts
+    resume_journal, emulator, tmp_path, rhino, true_counts
 ):
     emu = emulator("--rate", "2000", *AT_HOME)
-    journal = _resume_journal(tmp_path / "first.jsonl")
+    journal = resume_journal(tmp_path / "first.jsonl")
     fast = ["--poll-interval", "0", "--stall-time", "0.1", "--read-timeout", "0.3"]
     first = _kinframe(
         "session", "--port", emu.port, "--journal", str(journal), "--resume", *fast,
@@ -152,13 +136,13 @@ def test_the_port_is_exclusive_while_held_and_free_after(emulator, fast_link):
 
 
 def test_a_reset_by_another_host_makes_the_state_an_estimate(
-    emulator, tmp_path, rhino, true_counts
+    resume_journal, emulator, tmp_path, rhino, true_counts
 ):
     # Another host on the line sends Q mid-move (40 commands in): every motor stops there, and
     # the controller ignores the session's top-ups while it resets. The session sees the
     # reset's reply, unasked for: the counts are no longer vouched for.
     emu = emulator("--rate", "2000", *AT_HOME, "--foreign-reset-after", "40")
-    journal = _resume_journal(tmp_path / "session.jsonl")
+    journal = resume_journal(tmp_path / "session.jsonl")
     with RhinoArm(
         emu.port, journal=journal, resume=True, robot=rhino, link=PATIENT_LINK, motion=SWEEP_MOTION
     ) as arm:
@@ -188,12 +172,14 @@ def test_one_garbled_switch_reply_sets_no_wrong_zero(emulator, open_arm, true_co
     assert all(v == 0 for v in true_counts(emu).values())
 
 
-def test_one_low_register_reading_locks_no_true_reading_out(emulator, tmp_path, rhino, true_counts):
+def test_one_low_register_reading_locks_no_true_reading_out(
+    resume_journal, emulator, tmp_path, rhino, true_counts
+):
     # One chunk of 76 waist steps; the first register reply reads 1 step outstanding. It used
     # to become the bound, and every true reading after it (tens of steps) was rejected as
     # impossible until the retries ran out: a spurious link error.
     emu = emulator("--rate", "2000", *AT_HOME, "--garble-at", "query:1=0x21")
-    journal = _resume_journal(tmp_path / "session.jsonl")
+    journal = resume_journal(tmp_path / "session.jsonl")
     with RhinoArm(
         emu.port, journal=journal, resume=True, robot=rhino, link=PATIENT_LINK, motion=SWEEP_MOTION
     ) as arm:
@@ -205,13 +191,13 @@ def test_one_low_register_reading_locks_no_true_reading_out(emulator, tmp_path, 
 
 
 def test_one_low_register_reading_never_overfills_a_register(
-    emulator, tmp_path, rhino, true_counts
+    resume_journal, emulator, tmp_path, rhino, true_counts
 ):
     # A long move fed in chunks; the third register reply reads 1 step outstanding. Taken as
     # the truth, it made room for a top-up that left far more than the 95 steps one reply byte
     # can report outstanding (what the controller does then is not documented).
     emu = emulator("--rate", "2000", *AT_HOME, "--garble-at", "query:3=0x21")
-    journal = _resume_journal(tmp_path / "session.jsonl")
+    journal = resume_journal(tmp_path / "session.jsonl")
     with RhinoArm(
         emu.port, journal=journal, resume=True, robot=rhino, link=PATIENT_LINK, motion=SWEEP_MOTION
     ) as arm:

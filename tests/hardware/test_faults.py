@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import _thread
-import json
 import threading
 import time
 
@@ -129,22 +128,11 @@ def test_the_link_going_away_mid_move(emulator, open_arm, journal_path):
     assert read_journal(journal_path)[-1]["clean"] is False
 
 
-def test_keyboard_interrupt_mid_move_stops_the_arm(emulator, rhino, fast_link, journal_path):
+def test_keyboard_interrupt_mid_move_stops_the_arm(
+    emulator, rhino, fast_link, journal_path, resume_journal
+):
     # A slow emulator so the move is long; resume skips homing at that speed.
-    journal_path.write_text(
-        json.dumps(
-            {
-                "t": 0,
-                "seq": 1,
-                "session": "earlier",
-                "kind": "close",
-                "clean": True,
-                "homed": True,
-                "counts": dict.fromkeys("FEDCBA", 0),
-            }
-        )
-        + "\n"
-    )
+    resume_journal(journal_path)
     emu = emulator("--rate", "200", "--reset-time", "0.01", fast=False)
     arm = RhinoArm(
         emu.port,

@@ -6,6 +6,7 @@ import os
 import socket
 from collections.abc import Iterator
 
+import numpy as np
 import pytest
 
 pytest.importorskip("meshcat", reason="the viewer needs the viz extra: pip install 'kinframe[viz]'")
@@ -78,3 +79,32 @@ def kinframe_main():
     from kinframe import cli
 
     return cli.main
+
+
+def _served_scene(zmq_url: str):
+    """The scene the meshcat server at ``zmq_url`` holds now (parsed)."""
+    from kinframe.viz.connection import connect
+    from kinframe.viz.scene import parse_scene
+
+    window = connect(zmq_url)
+    try:
+        return parse_scene(window.get_scene())
+    finally:
+        window.close()
+
+
+def _local(scene, path: str) -> np.ndarray:
+    """Transform of a node relative to /meshcat (undoing the viewer's camera shift)."""
+    return np.linalg.inv(scene.world_transform("/meshcat")) @ scene.world_transform(path)
+
+
+@pytest.fixture(scope="session")
+def served_scene():
+    """``served_scene(zmq_url)``: read back what a meshcat server shows."""
+    return _served_scene
+
+
+@pytest.fixture(scope="session")
+def local():
+    """``local(scene, path)``: a node's transform relative to /meshcat."""
+    return _local

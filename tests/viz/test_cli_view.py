@@ -10,8 +10,6 @@ import numpy as np
 import pytest
 
 from kinframe.cli import EXIT_ERROR
-from kinframe.viz.connection import connect
-from kinframe.viz.scene import parse_scene
 
 #: ``python -c`` program running the ``kinframe`` console script.
 RUNNER = "import sys; from kinframe.cli import main; sys.exit(main())"
@@ -21,15 +19,6 @@ def run(kinframe_main, capsys, *argv):
     code = kinframe_main(list(argv))
     out, err = capsys.readouterr()
     return code, out, err
-
-
-def served_scene(zmq_url):
-    """The scene the meshcat server at ``zmq_url`` holds now."""
-    window = connect(zmq_url)
-    try:
-        return parse_scene(window.get_scene())
-    finally:
-        window.close()
 
 
 def test_view_serves_until_ctrl_c_then_stops_its_server(free_port):
@@ -71,7 +60,9 @@ def test_view_serves_until_ctrl_c_then_stops_its_server(free_port):
         socket.create_connection(("127.0.0.1", free_port), timeout=1).close()
 
 
-def test_view_sends_the_scene_to_a_running_server(kinframe_main, capsys, meshcat_server):
+def test_view_sends_the_scene_to_a_running_server(
+    served_scene, kinframe_main, capsys, meshcat_server
+):
     code, out, _ = run(
         kinframe_main,
         capsys,
@@ -102,7 +93,9 @@ def test_view_sends_the_scene_to_a_running_server(kinframe_main, capsys, meshcat
     assert "/meshcat/kinframe/frames/tool/x" in scene.objects
 
 
-def test_view_shows_ik_branches_and_the_velocity_ellipsoid(kinframe_main, capsys, meshcat_server):
+def test_view_shows_ik_branches_and_the_velocity_ellipsoid(
+    served_scene, kinframe_main, capsys, meshcat_server
+):
     code, out, _ = run(
         kinframe_main,
         capsys,
@@ -128,7 +121,9 @@ def test_view_shows_ik_branches_and_the_velocity_ellipsoid(kinframe_main, capsys
     assert ellipsoids, sorted(scene.objects)
 
 
-def test_view_animates_a_trajectory_file(kinframe_main, capsys, meshcat_server, tmp_path):
+def test_view_animates_a_trajectory_file(
+    served_scene, kinframe_main, capsys, meshcat_server, tmp_path
+):
     t = np.linspace(0, 1, 11)
     np.savez(tmp_path / "motion.npz", t=t, q=np.column_stack([t, -t]))
     np.savetxt(

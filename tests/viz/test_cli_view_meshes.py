@@ -1,6 +1,5 @@
 """`kinframe view` on URDFs with package:// meshes: found, given with --package-dir, or skipped."""
 
-import struct
 import subprocess
 import sys
 from pathlib import Path
@@ -13,8 +12,6 @@ from kinframe import Robot, load_robot
 from kinframe.cli import EXIT_ERROR
 from kinframe.exceptions import MeshNotFoundError
 from kinframe.viz import Viewer
-from kinframe.viz.connection import connect
-from kinframe.viz.scene import parse_scene
 
 PREFIX = "/meshcat/kinframe"
 RUNNER = "import sys; from kinframe.cli import main; sys.exit(main())"
@@ -40,21 +37,8 @@ BROKEN = """<?xml version="1.0"?>
 """
 
 
-def write_cube_stl(path: Path, half: float) -> None:
-    """A binary STL of the cube [-half, half]³ [m]."""
-    v = np.array([[x, y, z] for x in (-half, half) for y in (-half, half) for z in (-half, half)])
-    faces = [(0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1)]
-    faces += [(2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3)]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("wb") as f:
-        f.write(b"\0" * 80 + struct.pack("<I", len(faces)))
-        for a, b, c in faces:
-            normal = np.cross(v[b] - v[a], v[c] - v[a])
-            f.write(struct.pack("<12fH", *normal / np.linalg.norm(normal), *v[a], *v[b], *v[c], 0))
-
-
 @pytest.fixture
-def broken(tmp_path, monkeypatch):
+def broken(write_cube_stl, tmp_path, monkeypatch):
     """(URDF path, a folder holding package 'gripper_meshes'), ROS_PACKAGE_PATH unset."""
     monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
     monkeypatch.delenv("AMENT_PREFIX_PATH", raising=False)
@@ -71,19 +55,6 @@ def view(kinframe_main, capsys, *argv):
     code = kinframe_main(["view", *map(str, argv)])
     out, err = capsys.readouterr()
     return code, out, err
-
-
-def served_scene(zmq_url):
-    window = connect(zmq_url)
-    try:
-        return parse_scene(window.get_scene())
-    finally:
-        window.close()
-
-
-def local(scene, path):
-    """Transform of a node relative to /meshcat (undoing the viewer's camera shift)."""
-    return np.linalg.inv(scene.world_transform("/meshcat")) @ scene.world_transform(path)
 
 
 def test_missing_meshes_fail_in_one_line_before_any_server_starts(broken, tmp_path):
@@ -109,7 +80,7 @@ def test_missing_meshes_fail_in_one_line_before_any_server_starts(broken, tmp_pa
 
 
 def test_no_visuals_draws_the_skeleton_and_link_triads(
-    kinframe_main, capsys, broken, meshcat_server
+    local, served_scene, kinframe_main, capsys, broken, meshcat_server
 ):
     urdf, _ = broken
     code, out, err = view(
@@ -147,7 +118,9 @@ def test_no_visuals_draws_the_skeleton_and_link_triads(
     np.testing.assert_allclose(local(scene, f"{PREFIX}/frames/tool"), T_tool, atol=1e-6)
 
 
-def test_package_dir_finds_the_meshes(kinframe_main, capsys, broken, meshcat_server):
+def test_package_dir_finds_the_meshes(
+    local, served_scene, kinframe_main, capsys, broken, meshcat_server
+):
     urdf, packages = broken
     code, _, err = view(
         kinframe_main, capsys, urdf, "--package-dir", packages, "--zmq-url", meshcat_server.zmq_url
@@ -178,7 +151,9 @@ def test_the_viewer_api_raises_the_same_error_and_draws_without_visuals(broken, 
         assert not viewer.drawing.has_geometry and viewer.drawing.links
 
 
-def test_upkie_description_from_pypi_shows_its_meshes(kinframe_main, capsys, meshcat_server):
+def test_upkie_description_from_pypi_shows_its_meshes(
+    local, served_scene, kinframe_main, capsys, meshcat_server
+):
     upkie = pytest.importorskip("upkie_description")
     code, _, err = view(kinframe_main, capsys, upkie.URDF_PATH, "--zmq-url", meshcat_server.zmq_url)
     assert (code, err) == (0, "")
@@ -198,7 +173,9 @@ def test_upkie_description_from_pypi_shows_its_meshes(kinframe_main, capsys, mes
         np.testing.assert_allclose(T[:3, 3], gdata.oMg[gid].translation, atol=1e-6)
 
 
-def test_a_mesh_outside_the_package_is_refused_before_any_server_starts(broken, tmp_path):
+def test_a_mesh_outside_the_package_is_refused_before_any_server_starts(
+    write_cube_stl, broken, tmp_path
+):
     urdf, packages = broken
     secret = tmp_path / "secret.stl"
     write_cube_stl(secret, 0.2)

@@ -4,14 +4,12 @@ meshcat server, or refuses in one line; no browser needed."""
 from __future__ import annotations
 
 from kinframe.cli import EXIT_ERROR
-from kinframe.viz.connection import connect
-from kinframe.viz.scene import parse_scene
 
 PREFIX = "/meshcat/kinframe"
 
 
 def test_view_builds_the_scene_or_refuses_in_one_line(
-    corpus_case, kinframe_main, capsys, meshcat_server
+    corpus_case, kinframe_main, capsys, meshcat_server, served_scene
 ):
     argv = ["view", corpus_case.name, "--zmq-url", meshcat_server.zmq_url]
     if corpus_case.floating_base:
@@ -22,10 +20,6 @@ def test_view_builds_the_scene_or_refuses_in_one_line(
         assert code == EXIT_ERROR and err.count("\n") == 1 and "Traceback" not in err, err
         assert "error:" in err
         return
-    window = connect(meshcat_server.zmq_url)
-    try:
-        scene = parse_scene(window.get_scene())
-    finally:
-        window.close()
+    scene = served_scene(meshcat_server.zmq_url)
     drawn = scene.paths_under(f"{PREFIX}/robot")
     assert drawn, f"{corpus_case.id}: nothing drawn"

@@ -48,12 +48,7 @@ def viewer_for(meshcat_server):
         viewer.close()
 
 
-def local(scene, path):
-    """Transform of a node relative to /meshcat (undoing the viewer's camera shift)."""
-    return np.linalg.inv(scene.world_transform("/meshcat")) @ scene.world_transform(path)
-
-
-def test_planar_2r_geometry_reaches_the_server_at_q(viewer_for, planar_2r):
+def test_planar_2r_geometry_reaches_the_server_at_q(local, viewer_for, planar_2r):
     q = np.array([0.5, 0.8])
     viewer = viewer_for(planar_2r)
     viewer.show(q)
@@ -81,7 +76,7 @@ def test_planar_2r_geometry_reaches_the_server_at_q(viewer_for, planar_2r):
     )
 
 
-def test_frame_triads_follow_the_robot(viewer_for, planar_2r):
+def test_frame_triads_follow_the_robot(local, viewer_for, planar_2r):
     viewer = viewer_for(planar_2r)
     viewer.show([0.3, -1.1])
     assert viewer.add_frames(["world", "base_link", "tool"]) == ["world", "base_link", "tool"]
@@ -109,7 +104,7 @@ def test_all_frames_and_unknown_frame(viewer_for, rhino):
         viewer.add_frames(["tol"])
 
 
-def test_velocity_ellipsoid_axes_and_lengths(viewer_for, rhino):
+def test_velocity_ellipsoid_axes_and_lengths(local, viewer_for, rhino):
     viewer = viewer_for(rhino)
     q = np.array([0.3, -0.8, 1.0, 0.4, 0.0, 0.0])
     viewer.show(q)
@@ -175,7 +170,7 @@ class FakeResult:
         self.solutions = solutions
 
 
-def test_ik_query_shows_target_and_ghost_branches(viewer_for, planar_2r):
+def test_ik_query_shows_target_and_ghost_branches(local, viewer_for, planar_2r):
     viewer = viewer_for(planar_2r)
     p = FakeTarget.position
     # Closed-form elbow-up/elbow-down branches (test oracle; l1 = l2 = 1).
@@ -201,7 +196,7 @@ def test_ik_query_shows_target_and_ghost_branches(viewer_for, planar_2r):
         np.testing.assert_allclose(tool_ball[:3, 3], p, atol=1e-6)
 
 
-def test_animation_drives_every_moving_node(viewer_for, planar_3r):
+def test_animation_drives_every_moving_node(local, viewer_for, planar_3r):
     viewer = viewer_for(planar_3r)
     viewer.add_frames(["tool"])
     t = np.linspace(0.0, 2.0, 21)
@@ -227,7 +222,7 @@ def test_animation_drives_every_moving_node(viewer_for, planar_3r):
         viewer.animate(t, Q[:20])
 
 
-def test_robot_without_visuals_is_drawn_as_a_skeleton(viewer_for, tmp_path):
+def test_robot_without_visuals_is_drawn_as_a_skeleton(local, viewer_for, tmp_path):
     urdf = tmp_path / "bare_2r.urdf"
     urdf.write_text(NO_VISUAL_URDF)
     robot = load_robot(urdf)
@@ -251,7 +246,7 @@ def test_robot_without_visuals_is_drawn_as_a_skeleton(viewer_for, tmp_path):
     np.testing.assert_allclose((T @ [1.0, 0, 0, 1])[:3], tip, atol=1e-6)
 
 
-def test_visuals_flag_draws_compound_frames_as_bars(viewer_for):
+def test_visuals_flag_draws_compound_frames_as_bars(local, viewer_for):
     robot = load_robot("compound_frames")
     viewer = viewer_for(robot, visuals=False)
     viewer.show()
@@ -299,7 +294,7 @@ def test_overlays_reframe_the_camera_until_it_is_set(viewer_for, planar_2r):
     assert viewer.camera is first
 
 
-def test_pose_target_gets_a_triad_and_html_export(viewer_for, rhino, tmp_path):
+def test_pose_target_gets_a_triad_and_html_export(local, viewer_for, rhino, tmp_path):
     viewer = viewer_for(rhino)
     T = rhino.fk(np.array([0.2, -0.5, 0.7, 0.3, 0.1, 0.0]), "tool")
     np.testing.assert_allclose(viewer.add_target(T), T)
