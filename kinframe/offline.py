@@ -503,8 +503,20 @@ def build_manipulability_model(
         workers: processes for a local pool (see :func:`kinframe.workspace.map_chunks`).
         scheduler: a Dask ``distributed.Client`` or scheduler address (``"tcp://…:8786"``).
         progress: show a tqdm progress bar.
+
+    Raises:
+        OfflineModelError: the frame's chain is not planar (the model is of x–y positions).
     """
-    kin = planar_kinematics(robot, frame)
+    from kinframe.ik.analytic.base import NoClosedFormError
+
+    try:
+        kin = planar_kinematics(robot, frame)
+    except NoClosedFormError as exc:
+        raise OfflineModelError(
+            f"the off-line model (Figure 3.1) maps x–y positions of a planar chain, and "
+            f"{exc.robot}'s frame {exc.frame!r} is not one: {exc.problem}; for the IK of "
+            f"{exc.robot} use `kinframe ik {exc.robot} --target X Y Z`"
+        ) from None
     lo, hi = sampling_box(kin.lower, kin.upper, np.array(kin.kinds) == "R", respect_limits)
     origin, shape = centred_grid(kin.base, kin.reach, cell_size)
     job = _MapJob(kin, lo, hi, int(seed), origin, float(cell_size), shape)

@@ -11,7 +11,6 @@ import pytest
 
 from kinframe import load_robot
 from kinframe.exceptions import UnreachableTargetError
-from kinframe.ik.analytic.base import NoClosedFormError
 from kinframe.metrics import manipulability, manipulability_gradient
 from kinframe.offline import (
     FORMAT_VERSION,
@@ -178,7 +177,7 @@ def test_refine_refuses_another_robot(model, planar_3r):
 
 
 def test_building_needs_a_planar_robot(ur5):
-    with pytest.raises(NoClosedFormError):
+    with pytest.raises(OfflineModelError, match=r"planar chain, and ur5's frame 'tool0' is not"):
         build_manipulability_model(ur5, cell_size=0.05, n_samples=100)
 
 

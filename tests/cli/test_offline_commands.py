@@ -182,3 +182,12 @@ def test_a_port_that_never_answers_is_not_waited_on_for_ever(tmp_path):
     assert proc.returncode == EXIT_ERROR
     line = one_line_error(proc)
     assert address in line and "no answer" in line
+
+
+def test_a_robot_that_is_not_planar_is_refused_in_offline_terms(tmp_path):
+    # An off-line model is not an IK solver: the refusal must not send the user to one.
+    proc = kinframe("offline", "build", "ur5", "--out", str(tmp_path / "ur5.npz"))
+    message = one_line_error(proc)
+    assert proc.returncode == EXIT_ERROR
+    assert "not one" in message and "numeric IK solver" not in message
+    assert "kinframe ik ur5" in message and not (tmp_path / "ur5.npz").exists()
