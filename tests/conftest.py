@@ -44,8 +44,10 @@ BUNDLED_NAMES = [
 ]
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture
 def rng() -> np.random.Generator:
+    """The same seeded stream for every test: a test's draws never depend on which tests ran
+    before it (the suite runs in random order)."""
     return np.random.default_rng(20261213)
 
 

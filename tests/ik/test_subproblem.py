@@ -57,7 +57,8 @@ def same_set(mine: list[np.ndarray], theirs: list[np.ndarray]) -> bool:
 
 
 @pytest.fixture(scope="module")
-def ur5_targets(ur5, rng):
+def ur5_targets(ur5):
+    rng = np.random.default_rng(20261213)  # its own stream: the targets never depend on order
     configurations = [ur5.random_configuration(rng) for _ in range(N_TARGETS)]
     return [(q, ur5.fk(q, "tool0").copy()) for q in configurations]
 
