@@ -10,6 +10,7 @@ Jacobians, inverse kinematics and conditioning metrics::
     result = kinframe.solve_ik(robot, [1.2, 0.8])   # both elbow branches (Figure 3.9)
 """
 
+from kinframe.chain import Chain
 from kinframe.exceptions import (
     ConfigurationError,
     FrameNotFoundError,
@@ -23,7 +24,7 @@ from kinframe.exceptions import (
     URDFError,
 )
 from kinframe.frame_graph import FrameGraph
-from kinframe.ik import IKResult, Target, solve_ik
+from kinframe.ik import IKReason, IKResult, StopCause, Target, solve_ik
 from kinframe.registry import BUNDLED, RobotSpec, bundled_names, example_robot_data_names
 from kinframe.robot import Robot, available_robot_names, load_robot
 from kinframe.trajectory import Trajectory
@@ -45,9 +46,11 @@ __version__ = "0.1.0"
 
 __all__ = [
     "BUNDLED",
+    "Chain",
     "ConfigurationError",
     "FrameGraph",
     "FrameNotFoundError",
+    "IKReason",
     "IKResult",
     "JointNotFoundError",
     "KinframeError",
@@ -56,6 +59,7 @@ __all__ = [
     "Robot",
     "RobotNotFoundError",
     "RobotSpec",
+    "StopCause",
     "Target",
     "Trajectory",
     "TransformError",

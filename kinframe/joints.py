@@ -31,6 +31,7 @@ import math
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import pinocchio as pin
@@ -227,6 +228,45 @@ class JointSpace:
             if j.kind in ("continuous", "floating", "spherical", "planar")
         )
         self.identity = not self._manifold  # q and the joint values are the same vector
+
+    # -- masks over q and v ---------------------------------------------------------------------
+    @cached_property
+    def angle_q(self) -> np.ndarray:
+        """True at the ``q`` entries that are an angle θ [rad] (revolute joints: they wrap by
+        2π); a continuous joint's (cos θ, sin θ) pair is not."""
+        mask = np.zeros(self.model.nq, dtype=bool)
+        for j in self.independent:
+            if j.kind == "revolute":
+                mask[j.idx_q] = True
+        return mask
+
+    @cached_property
+    def angle_v(self) -> np.ndarray:
+        """True at the Jacobian columns (``v`` entries) that turn one angle: revolute and
+        continuous joints."""
+        mask = np.zeros(self.model.nv, dtype=bool)
+        for j in self.independent:
+            if j.kind in ("revolute", "continuous"):
+                mask[j.idx_v] = True
+        return mask
+
+    @cached_property
+    def manifold_q(self) -> np.ndarray:
+        """True at the ``q`` entries that are not coordinates: a continuous joint's pair, a
+        planar joint's (cos θ, sin θ), the quaternion of a floating base or a spherical joint.
+        Their position limits bound the entries, not an angle: they are never clipped or
+        sampled one by one."""
+        mask = np.zeros(self.model.nq, dtype=bool)
+        for j in self._manifold:
+            start = {"floating": 3, "planar": 2}.get(j.kind, 0)
+            mask[j.idx_q + start : j.idx_q + j.nq] = True
+        return mask
+
+    @property
+    def vector_space(self) -> bool:
+        """True when every independent joint is a 1-DOF revolute or prismatic one, so that
+        ``q + Δq`` integrates a velocity ``Δq``."""
+        return all(j.kind in ("revolute", "prismatic") for j in self.independent)
 
     # -- lookups --------------------------------------------------------------------------------
     def joint(self, name: str) -> Joint:

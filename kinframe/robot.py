@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from kinframe._native import finite_vector as _finite_vector
+from kinframe._accel import finite_vector as _finite_vector
+from kinframe.chain import Chain
 from kinframe.exceptions import (
     ConfigurationError,
     FrameNotFoundError,
@@ -133,6 +134,7 @@ class Robot:
         #: What the model could not honour of its URDF, one sentence each (for ``info``).
         self.notes: tuple[str, ...] = ()
         self._flat_jacobian = model.nv <= 1
+        self._chains: dict[int, Chain] = {}
 
     # -- construction ---------------------------------------------------------------------------
     @classmethod
@@ -370,6 +372,17 @@ class Robot:
             return self._frame_ids[frame]
         except (KeyError, TypeError):
             raise FrameNotFoundError(str(frame), self.frame_names, where=self.name) from None
+
+    def chain(self, frame: str | None = None) -> Chain:
+        """The joints that move ``frame`` (the default frame if ``None``) and what follows from
+        them: indices in ``q`` and in a Jacobian, kinds, reach (see :class:`~kinframe.Chain`).
+        Built once per frame."""
+        fid = self.frame_id(frame)
+        chain = self._chains.get(fid)
+        if chain is None:
+            name = self.model.frames[fid].name
+            chain = self._chains[fid] = Chain.of(self.joint_space, name, fid)
+        return chain
 
     def joint_id(self, joint: str) -> int:
         """Pinocchio index of a joint by name (mimic joints included)."""

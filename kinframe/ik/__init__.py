@@ -4,7 +4,7 @@
 numeric solver otherwise; every solver returns an :class:`IKResult`.
 """
 
-from kinframe.ik.base import REASONS, IKResult, Target
+from kinframe.ik.base import REASONS, IKReason, IKResult, StopCause, Target
 from kinframe.ik.family import solution_family
 from kinframe.ik.numeric import solve_numeric, solve_numeric_batch
 from kinframe.ik.solve import METHODS, as_target, closed_form_solver, solve_ik
@@ -12,7 +12,9 @@ from kinframe.ik.solve import METHODS, as_target, closed_form_solver, solve_ik
 __all__ = [
     "METHODS",
     "REASONS",
+    "IKReason",
     "IKResult",
+    "StopCause",
     "Target",
     "as_target",
     "closed_form_solver",

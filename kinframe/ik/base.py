@@ -6,6 +6,7 @@ for any URDF) live side by side behind :func:`kinframe.ik.solve_ik`.
 
 from __future__ import annotations
 
+import enum
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -14,16 +15,39 @@ import pinocchio as pin
 
 from kinframe.exceptions import KinframeError
 
-__all__ = ["REASONS", "IKResult", "Target"]
+__all__ = ["REASONS", "IKReason", "IKResult", "StopCause", "Target"]
 
-#: Why a solver returned no solution.
-REASONS = (
-    "out of reach",
-    "outside joint limits",
-    "singular: infinitely many",
-    "orientation not reachable",
-    "did not converge",
-)
+
+class IKReason(enum.Enum):
+    """Why a solver returned no solution (a program branches on this, a person reads
+    :attr:`IKResult.message`)."""
+
+    OUT_OF_REACH = "out of reach"
+    OUTSIDE_LIMITS = "outside joint limits"
+    SINGULAR = "singular: infinitely many"
+    ORIENTATION_UNREACHABLE = "orientation not reachable"
+    NOT_CONVERGED = "did not converge"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+#: The text of every :class:`IKReason`, in order.
+REASONS = tuple(r.value for r in IKReason)
+
+
+class StopCause(enum.Enum):
+    """Why an iterative solver stopped (``None`` for closed forms)."""
+
+    CONVERGED = "converged"
+    ITERATIONS = "iteration limit"
+    TIME_BUDGET = "time budget"
+    STALLED = "stalled"
+    RESTARTS = "restarts exhausted"
+    OUT_OF_REACH = "out of reach"
+
+    def __str__(self) -> str:
+        return self.value
 
 
 @dataclass(frozen=True)
@@ -92,21 +116,54 @@ class IKResult:
     Attributes:
         solutions: every solution found (each of size ``nq``), within joint limits, best first;
             empty when there is none.
-        reason: ``None`` on success, else one of :data:`REASONS` (with detail after a colon).
+        reason: ``None`` on success, else the :class:`IKReason` there is none.
+        detail: a sentence for a person that says more about ``reason`` ("" when none).
         position_error: world position error [m] of the best solution (inf when none).
         orientation_error: rotation error [rad] of the best solution (0 for position-only goals).
         iterations: iterations used (0 for closed forms).
         method: the solver that produced it (``"analytic"``, ``"dls"``, …).
-        details: solver-specific extras (e.g. the residual of a 5-DOF orientation).
+        stop: why an iterative solver stopped (``None`` for closed forms).
+        restarts: restarts from new initial guesses an iterative solver made (0 for closed forms).
+        best: the configuration closest to the goal, also when it is not a solution (``None``
+            when the solver has none to offer).
+        family: for ``IKReason.SINGULAR``, sample configurations of the infinite family of
+            solutions within the limits; empty otherwise.
+        details: solver-specific extras for a person or a plot (e.g. the residual of a 5-DOF
+            orientation); programs branch on the typed fields above, never on these keys.
     """
 
     solutions: list[np.ndarray]
-    reason: str | None = None
+    reason: IKReason | None = None
+    detail: str = ""
     position_error: float = float("inf")
     orientation_error: float = float("inf")
     iterations: int = 0
     method: str = ""
+    stop: StopCause | None = None
+    restarts: int = 0
+    best: np.ndarray | None = None
+    family: list[np.ndarray] = field(default_factory=list)
     details: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        # TRANSITIONAL (issue 13): removed once no caller passes text.
+        if isinstance(self.reason, str):
+            text = self.reason
+            reason = next((r for r in IKReason if text.startswith(r.value)), None)
+            if reason is None:
+                raise TypeError(f"IKResult.reason is an IKReason or None, got {text!r}")
+            rest = text[len(reason.value) :].lstrip(":").strip()
+            object.__setattr__(self, "reason", reason)
+            object.__setattr__(self, "detail", self.detail or rest)
+        if self.reason is not None and not isinstance(self.reason, IKReason):
+            raise TypeError(f"IKResult.reason is an IKReason or None, got {self.reason!r}")
+
+    @property
+    def message(self) -> str:
+        """``reason: detail`` for a person ("" on success)."""
+        if self.reason is None:
+            return ""
+        return f"{self.reason.value}: {self.detail}" if self.detail else self.reason.value
 
     @property
     def success(self) -> bool:
@@ -125,6 +182,7 @@ class IKResult:
             from kinframe.exceptions import UnreachableTargetError
 
             raise UnreachableTargetError(
-                f"no IK solution: {self.reason or 'unknown'}", reason=self.reason or ""
+                f"no IK solution: {self.message or 'unknown'}",
+                reason=self.reason.value if self.reason else "",
             )
         return self.solutions[0]

@@ -63,7 +63,7 @@ import eigenpy
 import numpy as np
 import pinocchio as pin
 
-from kinframe._native import finite_vector as _finite_vector
+from kinframe._accel import finite_vector as _finite_vector
 from kinframe.exceptions import KinframeError
 from kinframe.ik.base import IKResult, Target
 from kinframe.robot import Robot
