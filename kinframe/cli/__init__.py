@@ -1,7 +1,7 @@
 """The ``kinframe`` command line.
 
 Each command group lives in its own module and registers its sub-commands on the parser; front ends
-outside the package (such as ``hardware``'s ``kinframe rhino``) register through the
+outside the package (such as ``kinframe_hardware``'s ``kinframe rhino``) register through the
 ``kinframe.cli`` entry-point group, so kinframe never imports them.
 """
 
@@ -10,13 +10,15 @@ from __future__ import annotations
 import argparse
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
 from importlib.metadata import entry_points
+from typing import NoReturn
 
-from kinframe.cli._format import cli_terms
+from kinframe import __version__
+from kinframe.cli.format import parse_number
 from kinframe.exceptions import KinframeError, UnreachableTargetError
 
-__all__ = ["EXIT_ERROR", "EXIT_UNREACHABLE", "build_parser", "cli_terms", "main"]
+__all__ = ["EXIT_ERROR", "EXIT_UNREACHABLE", "build_parser", "main"]
 
 EXIT_ERROR = 2
 EXIT_UNREACHABLE = 3
@@ -30,8 +32,6 @@ def build_parser() -> argparse.ArgumentParser:
         prog="kinframe",
         description="Model-driven robot kinematics on Pinocchio.",
     )
-    from kinframe import __version__
-
     parser.add_argument("--version", action="version", version=f"kinframe {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
@@ -46,16 +46,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _plugin_registrars():
-    try:
-        found = entry_points(group="kinframe.cli")
-    except TypeError:  # pragma: no cover - Python < 3.10 API
-        found = entry_points().get("kinframe.cli", [])
-    for ep in found:
+def _plugin_registrars() -> Iterator[Callable[[argparse._SubParsersAction], None]]:
+    """The ``register`` functions of the front ends in the ``kinframe.cli`` entry-point group.
+
+    A front end that does not import is a broken installation. It is named on stderr with the
+    error and the fix (never silently missing), and the other commands keep working: a stale
+    plug-in must not take ``kinframe fk`` down with it.
+    """
+    for ep in entry_points(group="kinframe.cli"):
         try:
             yield ep.load()
-        except ImportError:
-            continue  # an optional front end whose extra is not installed
+        except ImportError as exc:
+            print(
+                f"kinframe: warning: the front end {ep.name!r} ({ep.value}) did not load: {exc}; "
+                f"its commands are missing until the package that provides it is reinstalled",
+                file=sys.stderr,
+            )
 
 
 #: Options that take a list of numbers; their values may start with "-" (``--q -pi/4 0.5``).
@@ -93,8 +99,6 @@ def _is_negative_number(token: str) -> bool:
         return False
     if re.match(r"-(?:\.?\d|pi\b)", token):
         return True  # a value even if a bad one (-1e999): the parser then says what is wrong
-    from kinframe.cli._format import parse_number
-
     try:
         parse_number(token, "")
     except KinframeError:
@@ -105,7 +109,7 @@ def _is_negative_number(token: str) -> bool:
 class ArgumentParser(argparse.ArgumentParser):
     """argparse with one-line errors (the usage stays in ``--help``)."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         self.exit(EXIT_ERROR, f"{self.prog}: error: {message} (see: {self.prog} --help)\n")
 
 
@@ -116,10 +120,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.handler(args) or 0)
     except UnreachableTargetError as exc:
-        print(f"kinframe: {cli_terms(str(exc), args.command)}", file=sys.stderr)
+        print(f"kinframe: {exc}", file=sys.stderr)
         return EXIT_UNREACHABLE
     except KinframeError as exc:
-        print(f"kinframe: error: {cli_terms(str(exc), args.command)}", file=sys.stderr)
+        print(f"kinframe: error: {exc}", file=sys.stderr)
         return EXIT_ERROR
     except KeyboardInterrupt:
         print("kinframe: interrupted", file=sys.stderr)

@@ -6,16 +6,12 @@ Every joint vector in and out is in joint values (see :mod:`kinframe.cli.robot_o
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 import numpy as np
 
-from kinframe.cli._format import (
-    add_json_flag,
-    fmt_matrix,
-    fmt_values,
-    fmt_vector,
-    print_json,
-)
+from kinframe.cli._format import add_json_flag
+from kinframe.cli.format import fmt_matrix, fmt_values, fmt_vector, print_json
 from kinframe.cli.robot_options import (
     add_robot_arguments,
     frame_of,
@@ -35,6 +31,7 @@ ROWS = ("vx", "vy", "vz", "wx", "wy", "wz")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``robots``, ``info``, ``fk`` and ``jacobian`` commands."""
     p = sub.add_parser(
         "robots", help="list the robots kinframe can load by name (and those it cannot)"
     )
@@ -74,7 +71,8 @@ def _base(robot: Robot) -> str:
 
 # -- commands ----------------------------------------------------------------------------------
 def cmd_robots(args: argparse.Namespace) -> int:
-    rows = [
+    """``kinframe robots``: the bundled robots, then example-robot-data's."""
+    rows: list[dict[str, Any]] = [
         {
             "name": spec.name,
             "source": "bundled",
@@ -115,6 +113,7 @@ def cmd_robots(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
+    """``kinframe info``: joint values, held joints, base, tool frames and frames."""
     from kinframe.structure import tool_frame_candidates
 
     robot = robot_from_args(args)
@@ -184,6 +183,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def cmd_fk(args: argparse.Namespace) -> int:
+    """``kinframe fk``: the pose of a frame in the world frame."""
     robot, q = robot_and_q(args)
     frame, how = frame_of(robot, args)
     T = robot.fk(q, frame).copy()
@@ -214,6 +214,7 @@ def cmd_fk(args: argparse.Namespace) -> int:
 
 
 def cmd_jacobian(args: argparse.Namespace) -> int:
+    """``kinframe jacobian``: the 6×n frame Jacobian, and a task's rows."""
     robot, q = robot_and_q(args)
     frame, how = frame_of(robot, args)
     J = robot.jacobian(q, frame, args.reference).copy()

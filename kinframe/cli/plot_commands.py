@@ -23,7 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from kinframe.cli._format import add_json_flag, fmt_vector, parse_numbers, print_json
+from kinframe.cli._format import add_json_flag
+from kinframe.cli.format import fmt_vector, parse_numbers, print_json
 from kinframe.cli.robot_options import add_model_options, held_json, held_line, robot_from_args
 from kinframe.exceptions import KinframeError
 from kinframe.robot import load_robot

@@ -14,16 +14,19 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from pathlib import Path
+from typing import TypedDict
 
 import numpy as np
 
-from kinframe.cli._format import add_json_flag, fmt_vector, parse_number
+from kinframe.cli._format import add_json_flag
+from kinframe.cli.format import fmt_vector, parse_number
 from kinframe.exceptions import ConfigurationError, KinframeError
 from kinframe.robot import Robot, load_robot
 
 __all__ = [
+    "ValueRow",
     "add_model_options",
     "add_robot_arguments",
     "base_moved",
@@ -109,34 +112,12 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
     locks = _parse_locks(getattr(args, "lock", None))
     robot = load_robot(args.robot, floating_base=floating, package_dirs=dirs)
     args.held_by_default = locks is None
-    if locks is None:
-        from kinframe.structure import gripper_joints
-
-        # A mimic finger is held with its leader: hold the leaders.
-        by_name = {j.name: j for j in robot.joints}
-        names = []
-        for name in gripper_joints(robot.model):
-            joint = by_name.get(name)
-            if joint is None:
-                continue
-            leader = joint.leader if joint.kind == "mimic" and joint.leader else name
-            names.append(leader)
-        locks = dict.fromkeys(names)
     args.held = {}
+    if locks is None:
+        locks = _gripper_locks(robot)
     if not locks:
         return robot
-    for name in locks:
-        joint = robot.joint_space.joint(name)  # unknown names: close matches
-        if joint.kind == "mimic":
-            raise ConfigurationError(
-                f"--lock {name}: {name!r} is a mimic joint that follows {joint.leader!r}; "
-                f"lock {joint.leader} instead"
-            )
-        if locks[name] is not None and len(joint.value_names) != 1:
-            raise ConfigurationError(
-                f"--lock {name}={locks[name]:g}: joint {name!r} ({joint.kind}) has "
-                f"{len(joint.value_names)} values; lock it without a value (held at neutral)"
-            )
+    _check_locks(robot, locks)
     given = {name: value for name, value in locks.items() if value is not None}
     values = robot.values_from_mapping(given)
     _warn_outside_limits(robot, values, "--lock", only=given)
@@ -148,11 +129,39 @@ def robot_from_args(args: argparse.Namespace) -> Robot:
         # The default hold is a convenience: where Pinocchio cannot reduce the model, the
         # fingers stay free joint values, and the user is told.
         print(f"kinframe: note: the gripper fingers stay free: {exc}", file=sys.stderr)
-        args.held = {}
         return robot
     # Only the joints held here (and their mimics): the loader's own holds stay separate.
     args.held = _held_values(robot, values, reduced.held_joints[len(robot.held_joints) :])
     return reduced
+
+
+def _gripper_locks(robot: Robot) -> dict[str, float | None]:
+    """The default hold: the gripper fingers at neutral (a mimic finger through its leader)."""
+    from kinframe.structure import gripper_joints
+
+    by_name = {j.name: j for j in robot.joints}
+    names = []
+    for name in gripper_joints(robot.model):
+        joint = by_name.get(name)
+        if joint is not None:
+            names.append(joint.leader if joint.kind == "mimic" and joint.leader else name)
+    return dict.fromkeys(names)
+
+
+def _check_locks(robot: Robot, locks: dict[str, float | None]) -> None:
+    """Every joint of ``locks`` can be held, at the value given (one value, not a mimic)."""
+    for name, value in locks.items():
+        joint = robot.joint_space.joint(name)  # unknown names: close matches
+        if joint.kind == "mimic":
+            raise ConfigurationError(
+                f"--lock {name}: {name!r} is a mimic joint that follows {joint.leader!r}; "
+                f"lock {joint.leader} instead"
+            )
+        if value is not None and len(joint.value_names) != 1:
+            raise ConfigurationError(
+                f"--lock {name}={value:g}: joint {name!r} ({joint.kind}) has "
+                f"{len(joint.value_names)} values; lock it without a value (held at neutral)"
+            )
 
 
 def _parse_locks(options: Sequence[str] | None) -> dict[str, float | None] | None:
@@ -197,7 +206,7 @@ def held_line(robot: Robot, args: argparse.Namespace) -> str | None:
         parts = []
         for name, value in held.items():
             if isinstance(value, list):
-                parts.append(f"{name} = {fmt_vector(value, 4)}")
+                parts.append(f"{name} = {fmt_vector(np.asarray(value), 4)}")
             else:
                 parts.append(f"{name} = {value:.6g}")
         why = (
@@ -222,14 +231,25 @@ def held_json(robot: Robot, args: argparse.Namespace) -> dict[str, object]:
 
 
 # -- joint values ------------------------------------------------------------------------------
-def value_table(robot: Robot) -> list[dict[str, object]]:
+class ValueRow(TypedDict):
+    """One joint value of :func:`value_table` (a row of ``kinframe info``)."""
+
+    name: str
+    joint: str
+    kind: str
+    unit: str
+    lower: float | None
+    upper: float | None
+
+
+def value_table(robot: Robot) -> list[ValueRow]:
     """One row per joint value: ``name``, ``joint``, ``kind``, ``unit``, ``lower``, ``upper``.
 
     Limits are ``None`` where the joint has none (continuous joints, a floating base; see
     :meth:`kinframe.joints.JointSpace.value_bounds`).
     """
     lower, upper = robot.joint_space.value_bounds()
-    rows = []
+    rows: list[ValueRow] = []
     for joint in robot.joint_space.independent:
         for name, unit in zip(joint.value_names, joint.value_units, strict=True):
             i = len(rows)
@@ -298,8 +318,9 @@ def parse_joint_values(
             expected=robot.n_values,
             got=len(numbers),
         )
-    names = robot.value_names
-    bad = [f"{n}={v}" for n, v in zip(names, numbers, strict=True) if not math.isfinite(v)]
+    bad = [
+        f"{n}={v}" for n, v in zip(robot.value_names, numbers, strict=True) if not math.isfinite(v)
+    ]
     if bad:
         raise ConfigurationError(
             f"{option}: joint values must be finite numbers; got {', '.join(bad)}"
@@ -321,13 +342,14 @@ def joint_values_from_args(
 
 
 def _warn_outside_limits(
-    robot: Robot, values: np.ndarray, option: str, only: object = None
+    robot: Robot, values: np.ndarray, option: str, only: Collection[str] | None = None
 ) -> None:
+    """A warning line on stderr for each value (of the names ``only``) outside its limits."""
     for row, value in zip(value_table(robot), values, strict=True):
         if only is not None and row["name"] not in only:
             continue
         lo, hi = row["lower"], row["upper"]
-        if lo is None or lo - 1e-9 <= value <= hi + 1e-9:
+        if lo is None or hi is None or lo - 1e-9 <= value <= hi + 1e-9:
             continue
         print(
             f"kinframe: warning: {option} {row['name']} = {value:.6g} {row['unit']} is outside "

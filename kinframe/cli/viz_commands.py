@@ -28,11 +28,14 @@ import argparse
 import signal
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from types import FrameType
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from kinframe.cli._format import parse_numbers
+from kinframe.cli.format import parse_numbers
 from kinframe.cli.robot_options import (
     add_robot_arguments,
     held_line,
@@ -42,7 +45,10 @@ from kinframe.cli.robot_options import (
 from kinframe.exceptions import KinframeError
 from kinframe.robot import Robot
 
-__all__ = ["cmd_view", "register"]
+if TYPE_CHECKING:  # kinframe.viz is imported when a viewer starts
+    from kinframe.viz import MeshcatServer, Viewer
+
+__all__ = ["ViewRequest", "cmd_view", "register"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -143,28 +149,59 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=cmd_view)
 
 
+@dataclass(frozen=True)
+class ViewRequest:
+    """What ``kinframe view`` draws, read and checked before any server starts.
+
+    Attributes:
+        q: the configuration shown (Pinocchio's q).
+        frames: frames that get a triad (``["all"]``: every frame).
+        ghosts: configurations drawn as semi-transparent robots.
+        points: an N×3 (or N×2) point cloud [m], or ``None``.
+        trajectory: ``(t, Q)`` of a motion to animate, or ``None``.
+        target: a target position [m], or ``None``.
+        solve_ik: show the IK solutions of ``target`` as ghosts.
+        ellipsoid: ``"velocity"``, ``"force"`` or ``None``.
+    """
+
+    q: np.ndarray
+    frames: list[str]
+    ghosts: list[np.ndarray]
+    points: np.ndarray | None
+    trajectory: tuple[np.ndarray, np.ndarray] | None
+    target: np.ndarray | None
+    solve_ik: bool
+    ellipsoid: str | None
+
+    @classmethod
+    def from_args(cls, robot: Robot, args: argparse.Namespace) -> ViewRequest:
+        """The request of ``args``; raises the one-line error of the first bad input."""
+        _, q = joint_values_from_args(robot, args.q, "--q")
+        frames = ["all"] if args.frames == "all" else list(args.frame)
+        for name in frames:
+            if name not in ("all", "world"):
+                robot.frame_id(name)  # fail before starting a server, with close matches
+        ghosts = [joint_values_from_args(robot, g, "--ghost")[1] for g in args.ghost or []]
+        points = _load_array(args.points, "--points") if args.points else None
+        trajectory = _load_trajectory(args.trajectory, robot) if args.trajectory else None
+        target = parse_numbers(args.target, "--target") if args.target else None
+        return cls(
+            q=q,
+            frames=frames,
+            ghosts=ghosts,
+            points=points,
+            trajectory=trajectory,
+            target=None if target is None else np.asarray(target, dtype=float),
+            solve_ik=bool(args.ik),
+            ellipsoid=args.ellipsoid,
+        )
+
+
 def cmd_view(args: argparse.Namespace) -> int:
     """Run ``kinframe view``; returns the exit code."""
-    if args.zmq_url is not None and args.port is not None:
-        raise KinframeError(
-            "--port is for the server kinframe starts; with --zmq-url the running server "
-            "already has its port: drop one of them"
-        )
-    if args.zmq_url is not None and args.host is not None:
-        raise KinframeError(
-            "--host is for the server kinframe starts; with --zmq-url the running server "
-            "already listens where it was started: drop one of them"
-        )
+    _check_server_options(args)
     robot = robot_from_args(args)
-    _, q = joint_values_from_args(robot, args.q, "--q")
-    frames = ["all"] if args.frames == "all" else list(args.frame)
-    for name in frames:
-        if name not in ("all", "world"):
-            robot.frame_id(name)  # fail before starting a server, with close matches
-    ghosts = [joint_values_from_args(robot, g, "--ghost")[1] for g in args.ghost or []]
-    points = _load_array(args.points, "--points") if args.points else None
-    trajectory = _load_trajectory(args.trajectory, robot) if args.trajectory else None
-    target = parse_numbers(args.target, "--target") if args.target else None
+    request = ViewRequest.from_args(robot, args)
     if not args.no_visuals:
         # Find every mesh before starting a server: a missing one is a one-line error that
         # suggests --package-dir or --no-visuals.
@@ -184,50 +221,77 @@ def cmd_view(args: argparse.Namespace) -> int:
         visuals=not args.no_visuals,
         timeout=args.timeout,
     )
-    if viewer.server is not None and not is_loopback(viewer.server.host):
-        print(_exposure_warning(viewer.server.host, viewer.server.port), file=sys.stderr)
+    server = viewer.server
+    if server is not None and not is_loopback(server.host):
+        print(_exposure_warning(server.host, server.port), file=sys.stderr)
     try:
-        viewer.show(q)
-        if frames:
-            viewer.add_frames(frames[0] if frames == ["all"] else frames)
-        if target is not None and args.ik:
-            from kinframe.ik import Target, solve_ik
-
-            result = solve_ik(robot, Target(np.asarray(target)))
-            viewer.show_ik(np.asarray(target), result)
-            print(
-                f"{robot.name}: {len(result.solutions)} IK solution(s) shown as ghosts"
-                + (f" ({result.reason})" if result.reason else "")
-            )
-        elif target is not None:
-            viewer.add_target(np.asarray(target))
-        if args.ellipsoid:
-            _add_ellipsoid(viewer, robot, q, args.ellipsoid)
-        if ghosts:
-            viewer.add_ghosts(ghosts)
-        if points is not None:
-            viewer.add_point_cloud(points)
-        if trajectory is not None:
-            viewer.animate(*trajectory)
-        if args.screenshot is not None:
-            path = viewer.screenshot(args.screenshot)
-            print(f"{robot.name}: screenshot saved to {path}")
-            return 0
-        print(f"{robot.name}: viewer at {viewer.url}", flush=True)
-        if args.open:
-            viewer.open()
-        if viewer.server is None:
-            print(f"scene sent to the meshcat server at {viewer.zmq_url}")
-            return 0
-        if _serve(viewer.server):
-            print("stopped", file=sys.stderr)
-            return 0
-        raise KinframeError("the meshcat server stopped unexpectedly")
+        _draw(viewer, request)
+        return _present(viewer, args)
     finally:
         viewer.close()
 
 
-def _exposure_warning(host: str, port: int) -> str:
+def _check_server_options(args: argparse.Namespace) -> None:
+    """``--port`` and ``--host`` configure the server kinframe starts: not one at --zmq-url."""
+    if args.zmq_url is not None and args.port is not None:
+        raise KinframeError(
+            "--port is for the server kinframe starts; with --zmq-url the running server "
+            "already has its port: drop one of them"
+        )
+    if args.zmq_url is not None and args.host is not None:
+        raise KinframeError(
+            "--host is for the server kinframe starts; with --zmq-url the running server "
+            "already listens where it was started: drop one of them"
+        )
+
+
+def _draw(viewer: Viewer, request: ViewRequest) -> None:
+    """Send the robot and every overlay of ``request`` to the viewer."""
+    robot = viewer.robot
+    viewer.show(request.q)
+    if request.frames:
+        viewer.add_frames(request.frames[0] if request.frames == ["all"] else request.frames)
+    if request.target is not None and request.solve_ik:
+        from kinframe.ik import Target, solve_ik
+
+        result = solve_ik(robot, Target(request.target))
+        viewer.show_ik(request.target, result)
+        print(
+            f"{robot.name}: {len(result.solutions)} IK solution(s) shown as ghosts"
+            + (f" ({result.message})" if result.reason else "")
+        )
+    elif request.target is not None:
+        viewer.add_target(request.target)
+    if request.ellipsoid:
+        _add_ellipsoid(viewer, request.q, request.ellipsoid)
+    if request.ghosts:
+        viewer.add_ghosts(request.ghosts)
+    if request.points is not None:
+        viewer.add_point_cloud(request.points)
+    if request.trajectory is not None:
+        viewer.animate(*request.trajectory)
+
+
+def _present(viewer: Viewer, args: argparse.Namespace) -> int:
+    """Save the screenshot, or print the URL and serve until Ctrl-C (a server of our own)."""
+    name = viewer.robot.name
+    if args.screenshot is not None:
+        path = viewer.screenshot(args.screenshot)
+        print(f"{name}: screenshot saved to {path}")
+        return 0
+    print(f"{name}: viewer at {viewer.url}", flush=True)
+    if args.open:
+        viewer.open()
+    if viewer.server is None:
+        print(f"scene sent to the meshcat server at {viewer.zmq_url}")
+        return 0
+    if _serve(viewer.server):
+        print("stopped", file=sys.stderr)
+        return 0
+    raise KinframeError("the meshcat server stopped unexpectedly")
+
+
+def _exposure_warning(host: str, port: int | None) -> str:
     """One line: what serving the page on a non-loopback ``host`` gives away, and to whom."""
     from kinframe.viz.server import is_wildcard
 
@@ -238,29 +302,31 @@ def _exposure_warning(host: str, port: int) -> str:
     )
 
 
-def _add_ellipsoid(viewer, robot, q: np.ndarray, kind: str) -> None:
+def _add_ellipsoid(viewer: Viewer, q: np.ndarray, kind: str) -> None:
     """The end effector's velocity or force ellipsoid, from :mod:`kinframe.metrics`."""
     from kinframe import metrics
 
+    robot = viewer.robot
     task = "planar" if robot.planar else "position"
     J = robot.task_jacobian(q, None, task)
     ellipsoid = metrics.velocity_ellipsoid(J) if kind == "velocity" else metrics.force_ellipsoid(J)
     radii = np.where(np.isfinite(ellipsoid.radii), ellipsoid.radii, 0.0)
-    # Size the drawing to the robot: the largest semi-axis is a third of the robot's reach.
-    reach = float(np.max(np.linalg.norm(robot.position(q), axis=-1))) or 1.0
+    # Size the drawing to the robot: the largest semi-axis is a third of the end effector's
+    # reach (of the robot's size in the view where the reach is unbounded).
+    reach = robot.chain().reach or viewer.size
     scale = reach / 3.0 / max(float(radii.max()), 1e-12)
     viewer.add_ellipsoid(ellipsoid.axes, radii, scale=scale, name=f"{kind}_ellipsoid")
 
 
-def _serve(server) -> bool:
+def _serve(server: MeshcatServer) -> bool:
     """Wait until Ctrl-C (or SIGTERM, SIGHUP): True; or until the server dies: False."""
 
-    def interrupt(signum, frame):
+    def interrupt(signum: int, frame: FrameType | None) -> None:
         raise KeyboardInterrupt
 
     # The server runs in its own session, so a terminal's signals never reach it: turn the
     # usual "stop" signals into the same clean exit as Ctrl-C, which stops the server.
-    previous = {}
+    previous: dict[signal.Signals, Any] = {}
     try:
         for sig in (signal.SIGTERM, signal.SIGHUP):
             previous[sig] = signal.signal(sig, interrupt)

@@ -6,13 +6,18 @@ its absence raises :class:`~kinframe.exceptions.MissingExtraError` then.
 * :class:`Viewer` — a robot at ``q`` with frame triads, ellipsoids, point clouds, IK ghosts and
   animated motions, built on ``pinocchio.visualize.MeshcatVisualizer``.
 * :class:`MeshcatServer` — a meshcat server process kinframe starts and stops.
-* :func:`fit_camera`, :func:`robot_points`, :class:`CameraPose` — framing the view.
+* :func:`fit_camera`, :class:`View`, :func:`robot_points`, :class:`CameraPose` — framing the
+  view.
 * :func:`parse_scene`, :class:`SceneSnapshot` — reading back what a server holds.
-* :func:`screenshot` — a PNG of a viewer page from headless Chromium.
+* :func:`screenshot`, :class:`Capture` — a PNG of a viewer page from headless Chromium.
+
+One module per part: ``viewer`` (the :class:`Viewer`), ``overlays`` (what it draws over the
+robot), ``triads``, ``drawing`` (a robot in a scene), ``shapes`` (meshcat objects), ``camera``,
+``capture``, ``connection`` (a client with bounded waits), ``server``, ``scene``, ``errors``.
 """
 
-from kinframe.viz.camera import CameraPose, fit_camera, robot_points
-from kinframe.viz.capture import find_chromium, screenshot
+from kinframe.viz.camera import CameraPose, View, fit_camera, robot_points
+from kinframe.viz.capture import Capture, find_chromium, screenshot
 from kinframe.viz.errors import (
     BrowserNotFoundError,
     PortInUseError,
@@ -28,11 +33,13 @@ from kinframe.viz.viewer import Viewer
 __all__ = [
     "BrowserNotFoundError",
     "CameraPose",
+    "Capture",
     "MeshcatServer",
     "PortInUseError",
     "SceneSnapshot",
     "ScreenshotError",
     "ServerStartError",
+    "View",
     "Viewer",
     "ViewerConnectionError",
     "ViewerError",

@@ -23,7 +23,7 @@ import pinocchio as pin
 from kinframe.exceptions import KinframeError
 from kinframe.robot import Robot
 
-__all__ = ["DEFAULT_FOV_DEG", "CameraPose", "fit_camera", "is_flat", "robot_points"]
+__all__ = ["DEFAULT_FOV_DEG", "CameraPose", "View", "fit_camera", "is_flat", "robot_points"]
 
 #: Vertical field of view kinframe gives meshcat's camera [deg] (meshcat's own is 75°).
 DEFAULT_FOV_DEG = 45.0
@@ -128,52 +128,90 @@ def _local_box(geom: pin.GeometryObject) -> np.ndarray | None:
     return lo + _CUBE * (hi - lo)
 
 
+@dataclass(frozen=True)
+class View:
+    """How :func:`fit_camera` looks at the points it frames (validated on construction).
+
+    Attributes:
+        aspect: width / height of the image (browser window or screenshot) to fit.
+        fov_deg: vertical field of view [deg], in (0, 180).
+        elevation_deg: view elevation above the horizontal [deg]; ``None``: 55° for a flat
+            (planar) point set, 25° otherwise.
+        azimuth_deg: view azimuth about world z, from +x [deg] (−90° looks from −y towards +y,
+            so world x points right); ``None``: −90° for a flat point set, else across the
+            points' largest horizontal spread.
+        margin: distance factor (>1 leaves a border around the points).
+
+    Raises:
+        KinframeError: a value out of its range, or not a finite number.
+    """
+
+    aspect: float = 4 / 3
+    fov_deg: float = DEFAULT_FOV_DEG
+    elevation_deg: float | None = None
+    azimuth_deg: float | None = None
+    margin: float = 1.08
+
+    def __post_init__(self) -> None:
+        for name in ("aspect", "margin"):
+            if _number(self, name) <= 0:
+                raise KinframeError(f"camera {name} must be positive, got {getattr(self, name)}")
+        if not 0 < _number(self, "fov_deg") < 180:
+            raise KinframeError(f"camera fov_deg must be in (0, 180) degrees, got {self.fov_deg}")
+        for name in ("elevation_deg", "azimuth_deg"):
+            if getattr(self, name) is not None:
+                _number(self, name)
+
+
+def _number(view: View, name: str) -> float:
+    """``view.<name>`` as a float, stored back; raises unless it is a finite number."""
+    try:
+        value = float(getattr(view, name))
+    except (TypeError, ValueError):
+        value = math.nan
+    if not math.isfinite(value):
+        raise KinframeError(f"camera {name} must be a finite number, got {getattr(view, name)!r}")
+    object.__setattr__(view, name, value)
+    return value
+
+
 def fit_camera(
-    points: np.ndarray,
-    *,
-    aspect: float = 4 / 3,
-    fov_deg: float = DEFAULT_FOV_DEG,
-    elevation_deg: float | None = None,
-    azimuth_deg: float | None = None,
-    flat: bool | None = None,
-    margin: float = 1.08,
+    points: np.ndarray, view: View | None = None, *, flat: bool | None = None
 ) -> CameraPose:
     """The camera pose that shows every point, as large as possible, from a 3/4 view.
 
-    The view direction is given by ``azimuth_deg`` (about world z, from +x; −90° looks from −y
-    towards +y, so world x points right) and ``elevation_deg`` above the horizontal. Flat point
-    sets (planar robots) are seen from −y at 55° above, as in the chapter's figures (x right,
-    y up the page). Others are seen from 25° above, from the side of their largest horizontal
-    spread (perpendicular to the principal axis of the points' x–y coordinates, from the −y
-    side), so an arm shows its links rather than being seen end-on. The target is then moved
-    so that the points are centred in the image, and the camera backed off until they all fit.
+    The view direction is ``view.azimuth_deg`` and ``view.elevation_deg`` (see :class:`View`).
+    By default flat point sets (planar robots) are seen from −y at 55° above, as in the
+    chapter's figures (x right, y up the page). Others are seen from 25° above, from the side of
+    their largest horizontal spread (perpendicular to the principal axis of the points' x–y
+    coordinates, from the −y side), so an arm shows its links rather than being seen end-on. The
+    target is then moved so that the points are centred in the image, and the camera backed off
+    until they all fit.
 
     Args:
         points: (N, 3) world points [m] that must be visible.
-        aspect: image width / height.
-        fov_deg: vertical field of view [deg].
-        elevation_deg: view elevation [deg]; default by flatness as above.
-        azimuth_deg: view azimuth [deg]; default as above.
+        view: direction, lens, image aspect and margin (default: :class:`View` defaults).
         flat: use the planar view; default: the points' z extent is at most 20 % of their
             x–y extent.
-        margin: distance factor (>1 leaves a border around the points).
 
     Raises:
         KinframeError: ``points`` is not a finite N×3 array.
     """
+    view = View() if view is None else view
     points = np.atleast_2d(np.asarray(points, dtype=float))
     if points.ndim != 2 or points.shape[1] != 3 or not np.all(np.isfinite(points)):
         raise KinframeError(f"fit_camera needs finite N×3 points [m], got shape {points.shape}")
     if flat is None:
         flat = is_flat(points)
-    if elevation_deg is None:
-        elevation_deg = 55.0 if flat else 25.0
-    if azimuth_deg is None:
-        azimuth_deg = -90.0 if flat else _side_azimuth(points)
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    return _fit_direction(
-        points, (lo + hi) / 2, azimuth_deg, elevation_deg, aspect, fov_deg, margin
-    )
+    elevation = view.elevation_deg
+    if elevation is None:
+        elevation = 55.0 if flat else 25.0
+    azimuth = view.azimuth_deg
+    if azimuth is None:
+        azimuth = -90.0 if flat else _side_azimuth(points)
+    az, el = math.radians(azimuth), math.radians(elevation)
+    back = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+    return _fit_direction(points, back, view)
 
 
 def _side_azimuth(points: np.ndarray) -> float:
@@ -194,20 +232,13 @@ def is_flat(points: np.ndarray) -> bool:
     return bool(extent[2] <= 0.2 * max(extent[0], extent[1]))
 
 
-def _fit_direction(
-    points: np.ndarray,
-    target: np.ndarray,
-    azimuth_deg: float,
-    elevation_deg: float,
-    aspect: float,
-    fov_deg: float,
-    margin: float,
-) -> CameraPose:
-    az, el = math.radians(azimuth_deg), math.radians(elevation_deg)
-    back = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+def _fit_direction(points: np.ndarray, back: np.ndarray, view: View) -> CameraPose:
+    """The pose looking along −``back`` (a unit vector) that fits ``points`` as ``view`` says."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    target = (lo + hi) / 2
     right, up, _ = CameraPose(target, target + back).basis()
-    tan_v = math.tan(math.radians(fov_deg) / 2)
-    tan_h = tan_v * aspect
+    tan_v = math.tan(math.radians(view.fov_deg) / 2)
+    tan_h = tan_v * view.aspect
     # Centre the target on the points' extents across the view (exact in an orthographic view),
     # then alternate: back off until every point is inside, re-centre on the perspective
     # image. A few rounds converge to a centred, tight fit.
@@ -228,5 +259,5 @@ def _fit_direction(
     x, y, z = rel @ right, rel @ up, rel @ back
     distance = float(np.max(np.maximum(z + np.abs(x) / tan_h, z + np.abs(y) / tan_v)))
     # Back off by the margin along the view axis: every point stays inside, with a border.
-    distance = max(distance, 1e-3) * margin
-    return CameraPose(target, target + distance * back, fov_deg, aspect)
+    distance = max(distance, 1e-3) * view.margin
+    return CameraPose(target, target + distance * back, view.fov_deg, view.aspect)

@@ -15,6 +15,8 @@ from __future__ import annotations
 import base64
 import fcntl
 import json
+import math
+import numbers
 import os
 import selectors
 import shutil
@@ -22,12 +24,13 @@ import signal
 import subprocess
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from kinframe.viz.errors import BrowserNotFoundError, ScreenshotError
+from kinframe.viz.errors import BrowserNotFoundError, ScreenshotError, ViewerError
 
-__all__ = ["CHROMIUM_NAMES", "find_chromium", "meshcat_ready", "screenshot"]
+__all__ = ["CHROMIUM_NAMES", "Capture", "find_chromium", "meshcat_ready", "screenshot"]
 
 #: Executable names tried, in order, after ``$KINFRAME_CHROMIUM``.
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
@@ -78,23 +81,12 @@ def meshcat_ready(commands: int) -> str:
     return f"typeof viewer !== 'undefined' && viewer.num_messages_received >= {int(commands)}"
 
 
-def screenshot(
-    url: str,
-    path: str | Path,
-    *,
-    width: int = 800,
-    height: int = 600,
-    ready: str | None = None,
-    settle: float = 0.3,
-    timeout: float = 60.0,
-    chromium: str | None = None,
-) -> Path:
-    """Load ``url`` in headless Chromium and save a ``width``×``height`` PNG at ``path``.
+@dataclass(frozen=True)
+class Capture:
+    """What :func:`screenshot` captures and how long it may take (validated on construction).
 
-    Args:
-        url: the page (a meshcat viewer URL such as ``http://127.0.0.1:7000/static/``).
-        path: the PNG to write (parent folders are created).
-        width, height: viewport size [px].
+    Attributes:
+        width, height: viewport and image size [px].
         ready: a JavaScript expression polled until it is true before the capture (e.g.
             :func:`meshcat_ready`); ``None`` waits for the page's load event only.
         settle: extra seconds to wait once ready (textures, late frames).
@@ -102,57 +94,98 @@ def screenshot(
         chromium: the browser executable; default :func:`find_chromium`.
 
     Raises:
+        ViewerError: a size that is not a positive whole number of pixels, a negative
+            ``settle`` or a ``timeout`` that is not positive.
+    """
+
+    width: int = 800
+    height: int = 600
+    ready: str | None = None
+    settle: float = 0.3
+    timeout: float = 60.0
+    chromium: str | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("width", "height"):
+            value = getattr(self, name)
+            if not (_is_number(value) and math.isfinite(value) and value == int(value) >= 1):
+                raise ViewerError(
+                    f"screenshot {name} must be a whole number ≥ 1 [px], got {value!r}"
+                )
+            object.__setattr__(self, name, int(value))
+        if not (_is_number(self.settle) and self.settle >= 0):
+            raise ViewerError(f"screenshot settle must be ≥ 0 [s], got {self.settle!r}")
+        if not (_is_number(self.timeout) and self.timeout > 0):
+            raise ViewerError(f"screenshot timeout must be > 0 [s], got {self.timeout!r}")
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def screenshot(url: str, path: str | Path, capture: Capture | None = None) -> Path:
+    """Load ``url`` in headless Chromium and save a PNG at ``path``.
+
+    Args:
+        url: the page (a meshcat viewer URL such as ``http://127.0.0.1:7000/static/``).
+        path: the PNG to write (parent folders are created).
+        capture: image size, ready condition and time limits (default: :class:`Capture`'s,
+            800×600 once the page has loaded).
+
+    Raises:
         BrowserNotFoundError: no Chromium is installed.
         ScreenshotError: Chromium failed, the page never became ready, or no image came back.
     """
-    exe = chromium or find_chromium()
+    capture = Capture() if capture is None else capture
+    exe = capture.chromium or find_chromium()
     if exe is None:
         raise BrowserNotFoundError(("$KINFRAME_CHROMIUM", *CHROMIUM_NAMES))
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    deadline = time.monotonic() + timeout
+    deadline = time.monotonic() + capture.timeout
     with tempfile.TemporaryDirectory(prefix="kinframe-chromium-") as profile:
         args = [
             exe,
             *_FLAGS,
             f"--user-data-dir={profile}",
-            f"--window-size={int(width)},{int(height)}",
+            f"--window-size={capture.width},{capture.height}",
             "about:blank",
         ]
         with _DevTools(args, deadline) as tools:
-            target = tools.call("Target.createTarget", {"url": "about:blank"})["targetId"]
-            session = tools.call("Target.attachToTarget", {"targetId": target, "flatten": True})[
-                "sessionId"
-            ]
-            tools.call(
-                "Emulation.setDeviceMetricsOverride",
-                {
-                    "width": int(width),
-                    "height": int(height),
-                    "deviceScaleFactor": 1,
-                    "mobile": False,
-                },
-                session,
-            )
-            tools.call("Page.navigate", {"url": url}, session)
-            condition = "document.readyState === 'complete'"
-            if ready:
-                condition = f"{condition} && ({ready})"
-            while not tools.evaluate(condition, session):
-                if time.monotonic() > deadline:
-                    raise ScreenshotError(
-                        f"{url} did not become ready ({condition}) within {timeout:g} s"
-                    )
-                time.sleep(0.05)
-            tools.evaluate(_SETTLE_JS, session)
-            time.sleep(settle)
-            tools.evaluate(_SETTLE_JS, session)
-            data = tools.call("Page.captureScreenshot", {"format": "png"}, session)["data"]
+            data = _capture_page(tools, url, capture, deadline)
     png = base64.b64decode(data)
     if not png.startswith(b"\x89PNG"):
         raise ScreenshotError(f"Chromium returned no PNG for {url}")
     out.write_bytes(png)
     return out
+
+
+def _capture_page(tools: _DevTools, url: str, capture: Capture, deadline: float) -> str:
+    """Open ``url`` in a new tab, wait until it is ready and drawn, and return the PNG (base64)."""
+    target = tools.call("Target.createTarget", {"url": "about:blank"})["targetId"]
+    session = tools.call("Target.attachToTarget", {"targetId": target, "flatten": True})[
+        "sessionId"
+    ]
+    metrics = {"width": capture.width, "height": capture.height}
+    tools.call(
+        "Emulation.setDeviceMetricsOverride",
+        {**metrics, "deviceScaleFactor": 1, "mobile": False},
+        session,
+    )
+    tools.call("Page.navigate", {"url": url}, session)
+    condition = "document.readyState === 'complete'"
+    if capture.ready:
+        condition = f"{condition} && ({capture.ready})"
+    while not tools.evaluate(condition, session):
+        if time.monotonic() > deadline:
+            raise ScreenshotError(
+                f"{url} did not become ready ({condition}) within {capture.timeout:g} s"
+            )
+        time.sleep(0.05)
+    tools.evaluate(_SETTLE_JS, session)
+    time.sleep(capture.settle)
+    tools.evaluate(_SETTLE_JS, session)
+    return tools.call("Page.captureScreenshot", {"format": "png"}, session)["data"]
 
 
 class _DevTools:

@@ -11,7 +11,8 @@ from __future__ import annotations
 import contextlib
 import functools
 import io
-from typing import Any
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 from kinframe.viz import _deps
 from kinframe.viz.errors import ViewerConnectionError, ViewerError
@@ -58,53 +59,61 @@ def connect(zmq_url: str, timeout: float = 5.0) -> Any:
         return window_cls(zmq_url, timeout)
 
 
+# The mixin's super() is meshcat's ViewerWindow, which has no type information.
+_WindowBase: Any = Any if TYPE_CHECKING else object
+
+
+class _BoundedWaits(_WindowBase):
+    """What meshcat's ``ViewerWindow`` gains in :func:`connect`: every reply must arrive within
+    ``timeout`` seconds. Mixed in before ``ViewerWindow`` (see :func:`_window_class`), so
+    ``super()`` is meshcat's class."""
+
+    def __init__(self, zmq_url: str, timeout: float) -> None:
+        self.timeout = float(timeout)
+        self.zmq_socket: Any = None
+        super().__init__(zmq_url, start_server=False, server_args=[])
+
+    def connect_zmq(self) -> None:
+        zmq = _deps.require("zmq")
+        # meshcat reconnects once in its constructor: close the old socket, do not leak it.
+        if self.zmq_socket is not None:
+            self.zmq_socket.close(linger=0)
+        socket = self.context.socket(zmq.REQ)
+        socket.setsockopt(zmq.LINGER, 0)
+        socket.setsockopt(zmq.RCVTIMEO, int(self.timeout * 1000))
+        socket.setsockopt(zmq.SNDTIMEO, int(self.timeout * 1000))
+        socket.connect(self.zmq_url)
+        self.zmq_socket = socket
+
+    def _bounded(self, call: Callable[[], Any], during: str) -> Any:
+        zmq = _deps.require("zmq")
+        if self.zmq_socket is None:
+            raise ViewerError(f"the connection to {self.zmq_url} is closed")
+        try:
+            return call()
+        except zmq.Again:
+            # A REQ socket that missed its reply cannot send again: start afresh.
+            self.connect_zmq()
+            raise ViewerConnectionError(self.zmq_url, self.timeout, during) from None
+
+    def request_web_url(self) -> str:
+        return self._bounded(super().request_web_url, "asking for the viewer URL")
+
+    def send(self, command: Any) -> None:
+        self._bounded(functools.partial(super().send, command), "sending")
+
+    def get_scene(self) -> str:
+        return self._bounded(super().get_scene, "reading the scene")
+
+    def close(self) -> None:
+        """Close the socket (meshcat 0.3.2's Visualizer.close() expects this method)."""
+        if self.zmq_socket is not None:
+            self.zmq_socket.close(linger=0)
+            self.zmq_socket = None
+
+
 @functools.lru_cache(maxsize=1)
 def _window_class() -> type:
-    zmq = _deps.require("zmq")
+    """meshcat's ``ViewerWindow`` with bounded waits (meshcat is imported on first use)."""
     visualizer = _deps.require("meshcat.visualizer")
-
-    class TimeoutWindow(visualizer.ViewerWindow):
-        """meshcat's ViewerWindow whose replies must arrive within ``timeout`` seconds."""
-
-        def __init__(self, zmq_url: str, timeout: float) -> None:
-            self.timeout = float(timeout)
-            self.zmq_socket = None
-            super().__init__(zmq_url, start_server=False, server_args=[])
-
-        def connect_zmq(self) -> None:
-            # meshcat reconnects once in its constructor: close the old socket, do not leak it.
-            if self.zmq_socket is not None:
-                self.zmq_socket.close(linger=0)
-            socket = self.context.socket(zmq.REQ)
-            socket.setsockopt(zmq.LINGER, 0)
-            socket.setsockopt(zmq.RCVTIMEO, int(self.timeout * 1000))
-            socket.setsockopt(zmq.SNDTIMEO, int(self.timeout * 1000))
-            socket.connect(self.zmq_url)
-            self.zmq_socket = socket
-
-        def _bounded(self, call, during: str):
-            if self.zmq_socket is None:
-                raise ViewerError(f"the connection to {self.zmq_url} is closed")
-            try:
-                return call()
-            except zmq.Again:
-                # A REQ socket that missed its reply cannot send again: start afresh.
-                self.connect_zmq()
-                raise ViewerConnectionError(self.zmq_url, self.timeout, during) from None
-
-        def request_web_url(self) -> str:
-            return self._bounded(super().request_web_url, "asking for the viewer URL")
-
-        def send(self, command) -> None:
-            return self._bounded(lambda: super(TimeoutWindow, self).send(command), "sending")
-
-        def get_scene(self) -> str:
-            return self._bounded(super().get_scene, "reading the scene")
-
-        def close(self) -> None:
-            """Close the socket (meshcat 0.3.2's Visualizer.close() expects this method)."""
-            if self.zmq_socket is not None:
-                self.zmq_socket.close(linger=0)
-                self.zmq_socket = None
-
-    return TimeoutWindow
+    return type("TimeoutWindow", (_BoundedWaits, visualizer.ViewerWindow), {})

@@ -9,16 +9,19 @@ fixed tool frames. Ghost copies of the robot are drawings with a colour and opac
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from kinframe.exceptions import KinframeError
 from kinframe.robot import Robot
 from kinframe.viz import _deps, shapes
 
-__all__ = ["RobotDrawing", "skeleton_links"]
+__all__ = ["DrawingStyle", "RobotDrawing", "skeleton_links"]
 
 SKELETON_RGB = (0.25, 0.25, 0.28)
 
@@ -59,6 +62,55 @@ def _geometry_subset(
     return subset
 
 
+@dataclass(frozen=True)
+class DrawingStyle:
+    """How a :class:`RobotDrawing` draws its robot (validated on construction).
+
+    Attributes:
+        visuals: draw the visual geometry when the robot has some.
+        skeleton: draw the skeleton bars; ``None`` draws them only when no geometry is drawn.
+        rgba: colour and opacity override of everything drawn (ghosts), in [0, 1] (three
+            values: opaque); ``None`` keeps the URDF colours.
+        bar_radius: radius of the skeleton bars [m].
+        moving_only: leave out the geometry fixed to the world (a ghost's base would only
+            cover the robot's own).
+        inflate: scale factor on every geometry; a ghost slightly larger than the robot does
+            not flicker where the two coincide (coplanar faces fight for the same pixels).
+
+    Raises:
+        KinframeError: a colour outside [0, 1], an opacity outside (0, 1], or a radius or
+            scale factor that is not a positive number.
+    """
+
+    visuals: bool = True
+    skeleton: bool | None = None
+    rgba: tuple[float, ...] | None = None
+    bar_radius: float = 0.01
+    moving_only: bool = False
+    inflate: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.rgba is not None:
+            object.__setattr__(self, "rgba", _rgba(self.rgba))
+        for name in ("bar_radius", "inflate"):
+            value = float(getattr(self, name))
+            if not (math.isfinite(value) and value > 0):
+                raise KinframeError(f"{name} must be a positive number, got {value}")
+            object.__setattr__(self, name, value)
+
+
+def _rgba(values: Sequence[float]) -> tuple[float, float, float, float]:
+    """Three colour components and an opacity (1 when left out), checked."""
+    rgba = [float(c) for c in values]
+    if len(rgba) == 3:
+        rgba.append(1.0)
+    if len(rgba) != 4 or not all(0.0 <= c <= 1.0 for c in rgba[:3]):
+        raise KinframeError(f"a colour is 3 values in [0, 1] and an opacity, got {values!r}")
+    if not 0.0 < rgba[3] <= 1.0:
+        raise KinframeError(f"opacity must be in (0, 1], got {rgba[3]}")
+    return rgba[0], rgba[1], rgba[2], rgba[3]
+
+
 class RobotDrawing:
     """A robot in a meshcat scene under ``path``, posed by :meth:`display`.
 
@@ -66,51 +118,33 @@ class RobotDrawing:
         robot: the robot to draw.
         visualizer: a ``meshcat.Visualizer`` (its root, usually ``/meshcat``).
         path: scene path below the visualizer, e.g. ``"kinframe/robot"``.
-        visuals: draw the visual geometry when the robot has some.
-        skeleton: draw the skeleton bars; ``None`` draws them only when no geometry is drawn.
-        rgba: colour and opacity override of everything drawn (ghosts); ``None`` keeps the URDF
-            colours.
-        bar_radius: radius of the skeleton bars [m].
-        moving_only: leave out the geometry fixed to the world (a ghost's base would only
-            cover the robot's own).
-        inflate: scale factor on every geometry; a ghost slightly larger than the robot does
-            not flicker where the two coincide (coplanar faces fight for the same pixels).
+        style: what to draw and how (default: the URDF's geometry in its own colours, bars only
+            where there is none; see :class:`DrawingStyle`).
     """
 
     def __init__(
-        self,
-        robot: Robot,
-        visualizer: Any,
-        path: str,
-        *,
-        visuals: bool = True,
-        skeleton: bool | None = None,
-        rgba: Sequence[float] | None = None,
-        bar_radius: float = 0.01,
-        moving_only: bool = False,
-        inflate: float = 1.0,
+        self, robot: Robot, visualizer: Any, path: str, style: DrawingStyle | None = None
     ) -> None:
+        style = DrawingStyle() if style is None else style
         self.robot = robot
         self.path = path.strip("/")
         self.model = robot.model
         self.data = robot.model.createData()  # our own: never disturb robot.data
         self._vis = visualizer
-        self._pin = None
+        self._pin: Any = None
         self._visual_paths: list[str] = []
-        if visuals:
+        if style.visuals:
             visual_model = robot.visual_model
-            if moving_only or inflate != 1.0:
-                visual_model = _geometry_subset(visual_model, moving_only, inflate)
+            if style.moving_only or style.inflate != 1.0:
+                visual_model = _geometry_subset(visual_model, style.moving_only, style.inflate)
             if visual_model.ngeoms > 0:
-                self._pin = self._load_visuals(visual_model, rgba)
+                self._pin = self._load_visuals(visual_model, style.rgba)
         self.has_geometry = self._pin is not None
-        if skeleton is None:
-            skeleton = not self.has_geometry
+        skeleton = not self.has_geometry if style.skeleton is None else style.skeleton
         self.links = skeleton_links(self.model) if skeleton else []
-        rgb = tuple(rgba[:3]) if rgba is not None else SKELETON_RGB
-        opacity = float(rgba[3]) if rgba is not None and len(rgba) > 3 else 1.0
-        for path in self.skeleton_paths:
-            self._vis[path].set_object(shapes.bar(bar_radius, rgb, opacity))
+        rgba = style.rgba or (*SKELETON_RGB, 1.0)
+        for link_path in self.skeleton_paths:
+            self._vis[link_path].set_object(shapes.bar(style.bar_radius, rgba[:3], rgba[3]))
 
     # -- scene paths ---------------------------------------------------------------------------
     def _link_path(self, k: int) -> str:
@@ -128,11 +162,11 @@ class RobotDrawing:
         return [self._link_path(k) for k in range(len(self.links))]
 
     # -- loading -------------------------------------------------------------------------------
-    def _load_visuals(self, visual_model: pin.GeometryModel, rgba: Sequence[float] | None):
+    def _load_visuals(self, visual_model: pin.GeometryModel, rgba: tuple[float, ...] | None) -> Any:
         visualize = _deps.require("pinocchio.visualize")
         viz = visualize.MeshcatVisualizer(self.model, None, visual_model, data=self.data)
         viz.initViewer(viewer=self._vis)
-        color = None if rgba is None else [*map(float, rgba[:3]), float(rgba[3])]
+        color = None if rgba is None else list(rgba)
         viz.loadViewerModel(rootNodeName=self.path, visual_color=color)
         self._visual_paths = [
             viz.getViewerNodeName(g, pin.GeometryType.VISUAL) for g in visual_model.geometryObjects

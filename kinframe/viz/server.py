@@ -33,6 +33,7 @@ import time
 import urllib.parse
 import weakref
 from collections.abc import Sequence
+from typing import IO, cast
 
 from kinframe._launch import python_module_command
 from kinframe.viz.errors import PortInUseError, ServerStartError
@@ -181,11 +182,12 @@ def _kill_group(proc: subprocess.Popen) -> None:
 def _read_lines(
     proc: subprocess.Popen, prefixes: Sequence[str], timeout: float
 ) -> dict[str, str] | None:
-    """Values of the stdout lines starting with ``prefixes``; ``None`` on exit or timeout."""
+    """Values of the lines ``proc`` (started with ``stdout=PIPE``) writes that start with
+    ``prefixes``; ``None`` on exit or timeout."""
     found: dict[str, str] = {}
     deadline = time.monotonic() + timeout
     buffer = b""
-    fd = proc.stdout.fileno()
+    fd = cast(IO[bytes], proc.stdout).fileno()
     with selectors.DefaultSelector() as sel:
         sel.register(fd, selectors.EVENT_READ)
         while len(found) < len(prefixes):

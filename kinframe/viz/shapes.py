@@ -6,6 +6,7 @@ is left to the node's transform, so the same object can be moved (or animated) b
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from typing import Any
 
@@ -47,6 +48,13 @@ def bar(radius: float, rgb: Sequence[float], opacity: float = 1.0) -> Any:
     not scaled.
     """
     g = _deps.require("meshcat.geometry")
+    return g.Mesh(_bar_geometry()(1.0, radius), material(rgb, opacity))
+
+
+@functools.lru_cache(maxsize=1)
+def _bar_geometry() -> type:
+    """meshcat's ``Cylinder`` turned onto +x and shifted to start at the origin."""
+    g = _deps.require("meshcat.geometry")
     # three.js cylinders run along y, centred: turn y onto x, then shift by half a length.
     T = np.array(
         [
@@ -56,13 +64,8 @@ def bar(radius: float, rgb: Sequence[float], opacity: float = 1.0) -> Any:
             [0.0, 0.0, 0.0, 1.0],
         ]
     )
-
-    class _Bar(g.Cylinder):
-        def intrinsic_transform(self) -> np.ndarray:
-            # meshcat flattens this matrix row by row, three.js reads it column by column.
-            return T.T
-
-    return g.Mesh(_Bar(1.0, radius), material(rgb, opacity))
+    # meshcat flattens this matrix row by row, three.js reads it column by column.
+    return type("_Bar", (g.Cylinder,), {"intrinsic_transform": lambda self: T.T})
 
 
 def segment_transform(a: np.ndarray, b: np.ndarray, min_length: float = 1e-6) -> np.ndarray:

@@ -18,46 +18,36 @@ Everything kinframe draws lives under ``/meshcat/<root>`` (``root="kinframe"``):
 ``robot/visuals/<geometry>`` (pinocchio's MeshcatVisualizer), ``robot/skeleton/<bar>``,
 ``frames/<frame>/{x,y,z}``, ``ellipsoids/<name>``, ``points/<name>``, ``targets/<name>`` and
 ``ghosts/<name>/<k>/...``. Two viewers with different roots can share one server.
+
+The parts: :mod:`~kinframe.viz.drawing` draws a robot, :mod:`~kinframe.viz.triads` the frame
+triads, :mod:`~kinframe.viz.overlays` checks the overlays' geometry, :mod:`~kinframe.viz.camera`
+frames the view; this module holds them together.
 """
 
 from __future__ import annotations
 
 import webbrowser
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from kinframe.exceptions import ConfigurationError, KinframeError
 from kinframe.robot import Robot
-from kinframe.viz import _deps, shapes
-from kinframe.viz.camera import (
-    DEFAULT_FOV_DEG,
-    CameraPose,
-    fit_camera,
-    is_flat,
-    robot_points,
-)
+from kinframe.viz import _deps, overlays
+from kinframe.viz.camera import DEFAULT_FOV_DEG, CameraPose, View, fit_camera, is_flat, robot_points
+from kinframe.viz.capture import Capture, meshcat_ready, screenshot
 from kinframe.viz.connection import connect
-from kinframe.viz.drawing import RobotDrawing
+from kinframe.viz.drawing import DrawingStyle, RobotDrawing
 from kinframe.viz.scene import SceneSnapshot, parse_scene
-from kinframe.viz.server import MeshcatServer
+from kinframe.viz.server import LOCAL_HOST, MeshcatServer
+from kinframe.viz.triads import WORLD, FrameTriads
 
 __all__ = ["WORLD", "Viewer"]
 
-#: Frame name accepted by :meth:`Viewer.add_frames` for the world origin.
-WORLD = "world"
 
-_GHOST_RGB = (0.2, 0.55, 1.0)
-_VELOCITY_RGB = (0.1, 0.7, 0.3)
-_TARGET_RGB = (0.95, 0.2, 0.6)
-_POINT_RGB = (0.15, 0.35, 0.8)
-_BACKGROUND = ((0.98, 0.98, 0.99), (0.78, 0.8, 0.84))  # top, bottom (light grey gradient)
-
-
-class Viewer:
+class Viewer(overlays.Overlays):
     """A robot shown in meshcat, with overlays, from Python or a notebook.
 
     Args:
@@ -83,13 +73,13 @@ class Viewer:
         MeshNotFoundError: with ``visuals``, a mesh of the URDF cannot be found or loaded.
     """
 
-    def __init__(
+    def __init__(  # noqa: PLR0913  the public keywords of README and examples, each independent
         self,
         robot: Robot,
         *,
         zmq_url: str | None = None,
         port: int | None = None,
-        host: str = "127.0.0.1",
+        host: str = LOCAL_HOST,
         open: bool = False,
         visuals: bool = True,
         skeleton: bool | None = None,
@@ -103,35 +93,28 @@ class Viewer:
         if zmq_url is None:
             self.server = MeshcatServer(port=port, host=host)
             zmq_url = self.server.zmq_url
-        self._window = None
+        self._window: Any = None
         try:
             self._window = connect(zmq_url, timeout)
             #: The underlying ``meshcat.Visualizer`` (root ``/meshcat``), for anything else.
             self.meshcat = meshcat.Visualizer(window=self._window)
             self.meshcat[self.root].delete()  # start from a clean subtree
-            q0 = robot.neutral()
-            self.size = _robot_size(robot, q0, visuals)
-            self.drawing = RobotDrawing(
-                robot,
-                self.meshcat,
-                f"{self.root}/robot",
-                visuals=visuals,
-                skeleton=skeleton,
-                bar_radius=0.008 * self.size,
+            self.q = robot.neutral()
+            self.size = _robot_size(robot, self.q, visuals)
+            self._style = DrawingStyle(
+                visuals=visuals, skeleton=skeleton, bar_radius=0.008 * self.size
             )
+            self.drawing = RobotDrawing(robot, self.meshcat, f"{self.root}/robot", self._style)
         except BaseException:
             self.close()
             raise
         self.visuals = visuals
-        self.q = q0
         self.camera: CameraPose | None = None
         self._auto_camera = True  # re-frame when overlays are added, until set_camera()
-        self._framing: dict[str, float | None] = {}
-        # Shown triads: name → axis length [m]; the world triad is the frame "world" unless the
-        # model has a frame of that name.
-        self._frames: dict[str, float] = {}
+        self._view = View()
+        self._triads = FrameTriads(robot, self.meshcat, self.root)
         self._extents: dict[str, np.ndarray] = {}  # overlay path → points it covers [m]
-        self.set_background(*_BACKGROUND)
+        self.set_background(*overlays.BACKGROUND)
         # meshcat's 0.5 m world axes are out of scale for most robots: add_frames(["world"])
         # draws a triad sized to the robot instead.
         self.meshcat["/Axes"].set_property("visible", False)
@@ -146,12 +129,12 @@ class Viewer:
     @property
     def url(self) -> str:
         """The viewer page, e.g. ``http://127.0.0.1:7000/static/``."""
-        return self._window.web_url
+        return str(self._window.web_url)
 
     @property
     def zmq_url(self) -> str:
         """The meshcat server's ZMQ address (pass it to another viewer to share the server)."""
-        return self._window.zmq_url
+        return str(self._window.zmq_url)
 
     def open(self) -> None:
         """Open the viewer page in the default web browser."""
@@ -173,7 +156,7 @@ class Viewer:
     def __repr__(self) -> str:
         return f"Viewer({self.robot.name!r}, {self.url})"
 
-    # -- the robot -----------------------------------------------------------------------------
+    # -- the robot and the camera --------------------------------------------------------------
     def show(
         self, q: Sequence[float] | np.ndarray | None = None, *, frame_camera: bool | None = None
     ) -> Viewer:
@@ -185,8 +168,7 @@ class Viewer:
         q = self.robot.neutral() if q is None else self.robot.check_q(q)
         self.q = q
         self.drawing.display(q)
-        if self._frames:
-            self._place_frames(q)
+        self._triads.place(q)
         if frame_camera or (frame_camera is None and self.camera is None):
             self._frame()
         return self
@@ -209,15 +191,10 @@ class Viewer:
 
         Args:
             aspect: width / height of the browser window (or screenshot) to fit.
-            elevation_deg, azimuth_deg: view direction [deg] (see ``fit_camera``).
+            elevation_deg, azimuth_deg: view direction [deg] (see :class:`~kinframe.viz.View`).
             fov_deg: vertical field of view [deg].
         """
-        self._framing = {
-            "aspect": aspect,
-            "elevation_deg": elevation_deg,
-            "azimuth_deg": azimuth_deg,
-            "fov_deg": fov_deg,
-        }
+        self._view = View(aspect, fov_deg, elevation_deg, azimuth_deg)
         self._auto_camera = True
         return self._frame()
 
@@ -226,14 +203,15 @@ class Viewer:
         # The robot alone decides the planar view: overlays (triads' z axes) stick out of it.
         flat = self.robot.planar or is_flat(outline)
         points = [outline, *self._extents.values()]
-        if self._frames:
-            points.append(self._triad_points(self.q))
-        pose = fit_camera(np.vstack(points), flat=flat, **self._framing)
+        if self._triads:
+            points.append(self._triads.points(self.q))
+        pose = fit_camera(np.vstack(points), self._view, flat=flat)
         pose.apply(self.meshcat)
         self.camera = pose
         return pose
 
     def _reframe(self) -> None:
+        """Frame the camera again after an overlay changed, unless it was fixed."""
         if self._auto_camera and self.camera is not None:
             self._frame()
 
@@ -251,306 +229,6 @@ class Viewer:
     def set_visible(self, name: str, visible: bool) -> None:
         """Show or hide a part of the scene by its path under the root (``"robot"``, …)."""
         self.meshcat[f"{self.root}/{name.strip('/')}"].set_property("visible", bool(visible))
-
-    # -- overlays ------------------------------------------------------------------------------
-    def add_frames(
-        self, frames: Iterable[str] | str = "all", *, length: float | None = None
-    ) -> list[str]:
-        """Draw x/y/z triads (red, green, blue) at frames, posed with the robot.
-
-        Args:
-            frames: frame names, ``"world"`` for the world origin, or ``"all"`` for every frame
-                of the model (the chapter's world, base, wrist and tool frames of Figure 3.5 are
-                ``["world", "base_link", <wrist>, "tool"]``).
-            length: axis length [m]; default 15 % of the robot's size.
-
-        Returns:
-            The names drawn.
-
-        Raises:
-            FrameNotFoundError: a name is not a frame of the robot (the message lists them).
-        """
-        if isinstance(frames, str):
-            names = self.robot.frame_names if frames == "all" else [frames]
-        else:
-            names = list(frames)
-        for name in names:
-            if not self._is_world(name):
-                self.robot.frame_id(name)  # FrameNotFoundError with close matches
-        length = 0.15 * self.size if length is None else _positive(length, "triad length")
-        radius = length / 30
-        for name in names:
-            for axis, rgb in zip("xyz", shapes.AXIS_COLORS, strict=True):
-                node = self.meshcat[self._frame_path(name, axis)]
-                node.set_object(shapes.bar(radius, rgb))
-                end = np.zeros(3)
-                end["xyz".index(axis)] = length
-                node.set_transform(shapes.segment_transform(np.zeros(3), end))
-        self._frames.update(dict.fromkeys(names, length))
-        self._place_frames(self.q)
-        self._reframe()
-        return list(names)
-
-    def _is_world(self, name: str) -> bool:
-        return name == WORLD and WORLD not in self.robot.frame_names
-
-    def _frame_path(self, name: str, axis: str | None = None) -> str:
-        path = f"{self.root}/frames/{name.replace('/', '_')}"
-        return path if axis is None else f"{path}/{axis}"
-
-    def _frame_transforms(self, q: np.ndarray) -> dict[str, np.ndarray]:
-        placements = self.robot.frame_placements(q) if self._frames else {}
-        return {
-            self._frame_path(name): np.eye(4) if self._is_world(name) else placements[name].copy()
-            for name in self._frames
-        }
-
-    def _triad_points(self, q: np.ndarray) -> np.ndarray:
-        """Origins and axis tips of the shown triads at ``q`` (world frame [m])."""
-        tips = np.vstack([np.zeros(3), np.eye(3)])
-        transforms = self._frame_transforms(q).values()
-        return np.vstack(
-            [
-                (length * tips) @ T[:3, :3].T + T[:3, 3]
-                for length, T in zip(self._frames.values(), transforms, strict=True)
-            ]
-        )
-
-    def _place_frames(self, q: np.ndarray) -> None:
-        for path, T in self._frame_transforms(q).items():
-            self.meshcat[path].set_transform(T)
-
-    def add_ellipsoid(
-        self,
-        axes: np.ndarray,
-        lengths: Sequence[float] | np.ndarray,
-        *,
-        frame: str | None = None,
-        center: Sequence[float] | np.ndarray | None = None,
-        scale: float = 1.0,
-        rgb: Sequence[float] = _VELOCITY_RGB,
-        opacity: float = 0.4,
-        name: str = "ellipsoid",
-    ) -> np.ndarray:
-        """Draw a velocity or force ellipsoid (Section 3.6.1) at a frame or a point.
-
-        The ellipsoid has semi-axes ``scale * lengths[i]`` along the unit directions
-        ``axes[:, i]``. With J = U Σ Vᵀ, the velocity ellipsoid {J θ̇ : ‖θ̇‖ ≤ 1} has the
-        columns of U as axes and the singular values σᵢ (the square roots of the eigenvalues of
-        J Jᵀ) as lengths; the force ellipsoid {f : ‖Jᵀ f‖ ≤ 1} has the same axes and lengths
-        1/σᵢ.
-
-        Args:
-            axes: 3×3 (or 2×2 for a planar task, in the world x–y plane) matrix whose columns
-                are orthonormal principal directions, world frame.
-            lengths: 3 (or 2) non-negative semi-axis lengths [m per unit].
-            frame: frame whose origin at the shown configuration is the centre (default: the
-                robot's end-effector frame) — ignored when ``center`` is given.
-            center: centre in the world frame [m] (3 values, or 2 for the x–y plane).
-            scale: factor on the lengths [m per unit] to size the drawing.
-            rgb, opacity: colour in [0, 1] and opacity.
-            name: overlay name; drawing again with the same name replaces it.
-
-        Returns:
-            The 4×4 node transform sent (rotation × diag(scaled lengths), centre).
-        """
-        axes = np.atleast_2d(np.asarray(axes, dtype=float))
-        lengths = np.asarray(lengths, dtype=float).reshape(-1)
-        n = axes.shape[0]
-        if axes.shape not in ((2, 2), (3, 3)) or lengths.shape != (n,):
-            raise KinframeError(
-                f"an ellipsoid needs a 3×3 (or planar 2×2) axes matrix and as many lengths; got "
-                f"axes {axes.shape} and {lengths.shape[0]} lengths"
-            )
-        if not (np.all(np.isfinite(axes)) and np.all(np.isfinite(lengths))):
-            raise KinframeError("ellipsoid axes and lengths must be finite numbers")
-        if np.any(lengths < 0):
-            raise KinframeError(f"ellipsoid lengths must be ≥ 0, got {lengths.tolist()}")
-        if not np.allclose(axes.T @ axes, np.eye(n), atol=1e-6):
-            raise KinframeError(
-                "ellipsoid axes must be orthonormal columns (e.g. the U of J = U Σ Vᵀ)"
-            )
-        scale = _positive(scale, "ellipsoid scale")
-        R = np.eye(3)
-        R[:n, :n] = axes
-        if np.linalg.det(R) < 0:  # a reflection draws the same ellipsoid: keep a rotation
-            R[:, n - 1] *= -1
-        radii = np.zeros(3)
-        radii[:n] = scale * lengths
-        if n == 2:
-            # The planar ellipse, drawn as a thin disc in the x–y plane.
-            radii[2] = 0.02 * max(float(radii[:2].max()), 1e-6)
-        # three.js cannot decompose a zero scale: keep a hair of thickness (singular J).
-        radii = np.maximum(radii, 1e-6 * max(float(radii.max()), 1e-3))
-        T = np.eye(4)
-        T[:3, :3] = R * radii
-        T[:3, 3] = self._point(center, frame)
-        node = self.meshcat[f"{self.root}/ellipsoids/{name}"]
-        node.set_object(shapes.ellipsoid(rgb, opacity))
-        node.set_transform(T)
-        box = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], float)
-        self._set_extent(f"ellipsoids/{name}", box @ T[:3, :3].T + T[:3, 3])
-        return T
-
-    def _point(self, center, frame: str | None) -> np.ndarray:
-        if center is None:
-            return self.robot.position(self.q, frame)
-        p = np.asarray(center, dtype=float).reshape(-1)
-        if p.shape == (2,):
-            p = np.append(p, 0.0)
-        if p.shape != (3,) or not np.all(np.isfinite(p)):
-            raise KinframeError(f"a centre is 3 finite coordinates [m], got {center!r}")
-        return p
-
-    def add_point_cloud(
-        self,
-        points: np.ndarray,
-        colors: np.ndarray | Sequence[float] | None = None,
-        *,
-        size: float | None = None,
-        name: str = "workspace",
-    ) -> int:
-        """Draw points (e.g. a sampled workspace) in the world frame.
-
-        Args:
-            points: N×3 positions [m] (N×2 for the x–y plane).
-            colors: N×3 RGB in [0, 1] per point, or one RGB for all (default blue).
-            size: side of each point's square [m]; default 1 % of the robot's size.
-            name: overlay name; drawing again with the same name replaces it.
-
-        Returns:
-            The number of points drawn.
-        """
-        P = np.atleast_2d(np.asarray(points, dtype=float))
-        if P.ndim != 2 or P.shape[1] not in (2, 3) or P.shape[0] == 0:
-            raise KinframeError(f"points must be an N×3 (or N×2) array, got shape {P.shape}")
-        if P.shape[1] == 2:
-            P = np.column_stack((P, np.zeros(len(P))))
-        if not np.all(np.isfinite(P)):
-            raise KinframeError("points must be finite numbers")
-        C = np.asarray(_POINT_RGB if colors is None else colors, dtype=float)
-        if C.shape == (3,):
-            C = np.tile(C, (len(P), 1))
-        if C.shape != (len(P), 3):
-            raise KinframeError(
-                f"colors must be one RGB triple or N×3 (N = {len(P)}), got shape {C.shape}"
-            )
-        size = 0.01 * self.size if size is None else _positive(size, "point size")
-        self.meshcat[f"{self.root}/points/{name}"].set_object(
-            shapes.point_cloud(P, np.clip(C, 0.0, 1.0), size)
-        )
-        self._set_extent(f"points/{name}", np.vstack([P.min(axis=0), P.max(axis=0)]))
-        return len(P)
-
-    def add_target(
-        self,
-        target: Any,
-        *,
-        radius: float | None = None,
-        rgb: Sequence[float] = _TARGET_RGB,
-        name: str = "target",
-    ) -> np.ndarray:
-        """Mark an IK target: a sphere at its position, plus a triad when it has an orientation.
-
-        Args:
-            target: an object with ``position`` (and optionally ``rotation``), such as
-                :class:`kinframe.ik.Target`; a 4×4 world pose; or a 3-vector (2 for the plane)
-                [m].
-            radius: sphere radius [m]; default 3 % of the robot's size.
-            name: overlay name.
-
-        Returns:
-            The 4×4 world pose drawn (identity rotation for a position-only target).
-        """
-        T = _target_pose(target)
-        radius = 0.03 * self.size if radius is None else _positive(radius, "target radius")
-        base = f"{self.root}/targets/{name}"
-        self.meshcat[base].delete()
-        self.meshcat[base].set_transform(T)
-        self.meshcat[f"{base}/marker"].set_object(shapes.sphere(radius, rgb, 0.8))
-        if _has_rotation(target):
-            for axis, axis_rgb in zip("xyz", shapes.AXIS_COLORS, strict=True):
-                end = np.zeros(3)
-                end["xyz".index(axis)] = 4 * radius
-                node = self.meshcat[f"{base}/{axis}"]
-                node.set_object(shapes.bar(radius / 5, axis_rgb))
-                node.set_transform(shapes.segment_transform(np.zeros(3), end))
-        reach = 4 * radius if _has_rotation(target) else radius
-        self._set_extent(f"targets/{name}", T[:3, 3] + reach * np.vstack([-np.eye(3), np.eye(3)]))
-        return T
-
-    def add_ghosts(
-        self,
-        configurations: Iterable[Any],
-        *,
-        rgb: Sequence[float] = _GHOST_RGB,
-        opacity: float = 0.35,
-        name: str = "ghosts",
-    ) -> int:
-        """Draw semi-transparent copies of the robot, one per configuration (IK branches).
-
-        Args:
-            configurations: joint vectors, or objects with a ``q`` array.
-            rgb, opacity: colour in [0, 1] and opacity of the copies.
-            name: overlay name; drawing again with the same name replaces the copies.
-
-        Returns:
-            The number of copies drawn.
-        """
-        qs = [self.robot.check_q(getattr(c, "q", c)) for c in configurations]
-        if not 0.0 < opacity <= 1.0:
-            raise KinframeError(f"opacity must be in (0, 1], got {opacity}")
-        base = f"{self.root}/ghosts/{name}"
-        self.meshcat[base].delete()
-        rgba = (*map(float, rgb[:3]), float(opacity))
-        for k, q in enumerate(qs):
-            RobotDrawing(
-                self.robot,
-                self.meshcat,
-                f"{base}/{k}",
-                visuals=self.visuals,
-                skeleton=bool(self.drawing.links),
-                rgba=rgba,
-                bar_radius=0.008 * self.size,
-                moving_only=True,  # the base is the robot's own: a ghost base would only hide it
-                inflate=1.01,  # a hair larger: no flicker where ghost and robot coincide
-            ).display(q)
-        self._extents.pop(f"ghosts/{name}", None)
-        if qs:
-            visuals = self.drawing.has_geometry
-            points = [robot_points(self.robot, q, visuals=visuals) for q in qs]
-            self._set_extent(f"ghosts/{name}", np.vstack(points))
-        return len(qs)
-
-    def show_ik(self, target: Any, solutions: Any, *, name: str = "ik") -> int:
-        """Draw an IK query: the target marker and every solution as a ghost robot.
-
-        Args:
-            target: as for :meth:`add_target`.
-            solutions: an object with ``solutions`` (such as :class:`kinframe.ik.IKResult`) or
-                a sequence of joint vectors.
-            name: overlay name of the target and the ghosts.
-
-        Returns:
-            The number of solutions drawn.
-        """
-        self.add_target(target, name=name)
-        qs = getattr(solutions, "solutions", solutions)
-        return self.add_ghosts(list(qs), name=name)
-
-    def remove(self, name: str) -> None:
-        """Delete a part of the scene by its path under the root (``"ellipsoids/ellipsoid"``)."""
-        name = name.strip("/")
-        self.meshcat[f"{self.root}/{name}"].delete()
-        for key in [k for k in self._extents if k == name or k.startswith(name + "/")]:
-            del self._extents[key]
-        if name == "frames" or name.startswith("frames/"):
-            frame = name.partition("/")[2]
-            self._frames = {k: v for k, v in self._frames.items() if frame and k != frame}
-
-    def _set_extent(self, key: str, points: np.ndarray) -> None:
-        self._extents[key] = np.asarray(points, dtype=float).reshape(-1, 3)
-        self._reframe()
 
     # -- motion --------------------------------------------------------------------------------
     def animate(
@@ -575,26 +253,9 @@ class Viewer:
         Returns:
             The number of keyframes sent.
         """
-        if Q is None:
-            if not (hasattr(t, "t") and hasattr(t, "q")):
-                raise KinframeError(
-                    "animate() needs times and configurations: animate(t, Q), or an object "
-                    "with .t and .q arrays"
-                )
-            t, Q = t.t, t.q
-        times = np.asarray(t, dtype=float).reshape(-1)
-        configs = [self.robot.check_q(q) for q in np.atleast_2d(np.asarray(Q, dtype=float))]
-        if len(configs) != len(times) or len(times) == 0:
-            raise ConfigurationError(
-                f"animate(): {len(times)} times but {len(configs)} configurations",
-                expected=len(times),
-                got=len(configs),
-            )
-        if not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
-            raise KinframeError("animation times must be finite and strictly increasing [s]")
-        fps = _positive(fps, "fps")
-        animation_mod = _deps.require("meshcat.animation")
-        animation = animation_mod.Animation(default_framerate=fps)
+        times, configs = overlays.motion(self.robot, t, Q)
+        fps = overlays.positive(fps, "fps")
+        animation = _deps.require("meshcat.animation").Animation(default_framerate=fps)
         for time_s, q in zip(times, configs, strict=True):
             # Fractional frames keep the times exact: meshcat divides keyframe times by fps.
             frame = animation.at_frame(self.meshcat, float((time_s - times[0]) * fps))
@@ -603,15 +264,13 @@ class Viewer:
                 if "/skeleton/" in path:  # bars stretch, and meshcat's transform keys drop scale
                     scale = np.linalg.norm(T[:3, :3], axis=0).tolist()
                     frame[path].set_property("scale", "vector3", scale)
-            for path, T in self._frame_transforms(q).items():
+            for path, T in self._triads.transforms(q).items():
                 frame[path].set_transform(T)
         self.meshcat.set_animation(animation, play=play, repetitions=int(repetitions))
         self.show(configs[0])  # the static pose, seen before playing and if the clip is removed
         # Frame the whole motion, not only its first pose (a sample of 12 poses is enough).
-        visuals = self.drawing.has_geometry
         sample = np.unique(np.linspace(0, len(configs) - 1, 12).round().astype(int))
-        points = [robot_points(self.robot, configs[k], visuals=visuals) for k in sample]
-        self._set_extent("animation", np.vstack(points))
+        self._set_extent("animation", self._outline([configs[k] for k in sample]))
         return len(configs)
 
     # -- read back -----------------------------------------------------------------------------
@@ -632,7 +291,7 @@ class Viewer:
         width: int = 800,
         height: int = 600,
         grid: bool = False,
-        **kwargs: Any,
+        timeout: float = 60.0,
     ) -> Path:
         """Save a PNG of the viewer page with headless Chromium (:func:`~kinframe.viz.screenshot`).
 
@@ -642,15 +301,13 @@ class Viewer:
                 (``frame_camera(aspect=width / height)``) if it is not 4:3.
             grid: keep meshcat's ground grid. Off by default: Chromium's software renderer
                 drops every grid line that passes behind the camera, which leaves half a grid.
-            **kwargs: passed on to :func:`kinframe.viz.capture.screenshot`.
+            timeout: wall-clock limit of the capture [s].
         """
-        from kinframe.viz.capture import meshcat_ready, screenshot
-
         if not grid:
             self.meshcat["/Grid"].set_property("visible", False)
         try:
             ready = meshcat_ready(self.scene().commands)
-            return screenshot(self.url, path, width=width, height=height, ready=ready, **kwargs)
+            return screenshot(self.url, path, Capture(width, height, ready, timeout=timeout))
         finally:
             if not grid:
                 self.meshcat["/Grid"].set_property("visible", True)
@@ -670,40 +327,3 @@ def _robot_size(robot: Robot, q: np.ndarray, visuals: bool) -> float:
     has_geometry = visuals and robot.visual_model.ngeoms > 0
     P = robot_points(robot, q, visuals=has_geometry)
     return max(float(np.max(P.max(axis=0) - P.min(axis=0))), 0.05)
-
-
-def _positive(value: float, what: str) -> float:
-    value = float(value)
-    if not (np.isfinite(value) and value > 0):
-        raise KinframeError(f"{what} must be a positive number, got {value}")
-    return value
-
-
-def _has_rotation(target: Any) -> bool:
-    if hasattr(target, "position"):
-        return getattr(target, "rotation", None) is not None
-    return np.asarray(target).shape == (4, 4)
-
-
-def _target_pose(target: Any) -> np.ndarray:
-    """A 4×4 world pose from a Target-like object, a 4×4 matrix or a 2/3-vector."""
-    T = np.eye(4)
-    if hasattr(target, "position"):
-        p = np.asarray(target.position, dtype=float).reshape(-1)
-        R = getattr(target, "rotation", None)
-        if R is not None:
-            T[:3, :3] = np.asarray(R, dtype=float)
-    else:
-        arr = np.asarray(target, dtype=float)
-        if arr.shape == (4, 4):
-            return arr.copy()
-        p = arr.reshape(-1)
-    if p.shape == (2,):
-        p = np.append(p, 0.0)
-    if p.shape != (3,) or not np.all(np.isfinite(p)):
-        raise KinframeError(
-            f"a target is a position (3 values [m], 2 in the plane), a 4×4 pose or an object "
-            f"with .position; got {target!r}"
-        )
-    T[:3, 3] = p
-    return T

@@ -404,3 +404,21 @@ def test_a_gripper_with_mimic_joints_is_one_joint_value(capsys):
     np.testing.assert_allclose(
         data["pose"], robot.fk(robot.q_from_values([0.5]), "right_fingertip"), atol=1e-12
     )
+
+
+def test_a_front_end_that_does_not_import_is_named_and_the_rest_still_works(monkeypatch, capsys):
+    import kinframe.cli
+
+    class Broken:
+        name = "broken"
+        value = "broken_front_end.cli:register"
+
+        def load(self):
+            raise ImportError("No module named 'broken_front_end'")
+
+    monkeypatch.setattr(kinframe.cli, "entry_points", lambda group: [Broken()])
+    parser = kinframe.cli.build_parser()
+    err = capsys.readouterr().err
+    assert "front end 'broken' (broken_front_end.cli:register) did not load" in err
+    assert "No module named 'broken_front_end'" in err and "reinstalled" in err
+    assert parser.parse_args(["fk", "planar_2r"]).command == "fk"

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from kinframe import KinframeError
-from kinframe.viz.camera import CameraPose, fit_camera, robot_points
+from kinframe.viz.camera import CameraPose, View, fit_camera, robot_points
 
 W, H = 800, 600
 
@@ -92,7 +92,7 @@ def test_fit_camera_rejects_bad_points():
 
 def test_fit_camera_honours_a_given_direction():
     P = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0]])
-    pose = fit_camera(P, azimuth_deg=0.0, elevation_deg=0.0)
+    pose = fit_camera(P, View(azimuth_deg=0.0, elevation_deg=0.0))
     back = pose.position - pose.target
     np.testing.assert_allclose(back / np.linalg.norm(back), [1.0, 0.0, 0.0], atol=1e-12)
 
@@ -100,10 +100,25 @@ def test_fit_camera_honours_a_given_direction():
 def test_fit_camera_keeps_a_margin_for_wide_images():
     P = np.array([[x, 0.0, z] for x in (-1.0, 1.0) for z in (-0.1, 0.1)])
     for aspect in (1.0, 2.0):
-        pose = fit_camera(P, aspect=aspect, azimuth_deg=-90.0, elevation_deg=0.0)
+        pose = fit_camera(P, View(aspect=aspect, azimuth_deg=-90.0, elevation_deg=0.0))
         px = CameraPose(pose.target, pose.position, aspect=aspect).project(P, 600 * aspect, 600)
         assert px[:, 0].min() > 0 and px[:, 0].max() < 600 * aspect
         # Width-limited: the points span 1 / margin of the width.
         assert (px[:, 0].max() - px[:, 0].min()) / (600 * aspect) == pytest.approx(
             1 / 1.08, rel=0.02
         )
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"aspect": 0.0}, "aspect must be positive"),
+        ({"margin": -1.0}, "margin must be positive"),
+        ({"fov_deg": 180.0}, r"fov_deg must be in \(0, 180\)"),
+        ({"elevation_deg": float("nan")}, "elevation_deg must be a finite number"),
+        ({"azimuth_deg": "left"}, "azimuth_deg must be a finite number"),
+    ],
+)
+def test_a_view_is_checked_once_when_made(options, message):
+    with pytest.raises(KinframeError, match=message):
+        View(**options)

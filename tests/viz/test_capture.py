@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from kinframe.viz import BrowserNotFoundError, Viewer, screenshot
+from kinframe.viz import BrowserNotFoundError, Capture, Viewer, ViewerError, screenshot
 from kinframe.viz.camera import robot_points
 
 W, H = 800, 600
@@ -58,3 +58,17 @@ def test_screenshot_without_chromium_says_how_to_install_it(monkeypatch, tmp_pat
     monkeypatch.delenv("KINFRAME_CHROMIUM", raising=False)
     with pytest.raises(BrowserNotFoundError, match="apt-get install chromium"):
         screenshot("http://127.0.0.1:1/", tmp_path / "x.png")
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"width": 0}, r"width must be a whole number ≥ 1 \[px\]"),
+        ({"height": 600.5}, r"height must be a whole number ≥ 1 \[px\]"),
+        ({"settle": -0.1}, r"settle must be ≥ 0 \[s\]"),
+        ({"timeout": 0}, r"timeout must be > 0 \[s\]"),
+    ],
+)
+def test_capture_options_are_checked_before_any_browser_starts(options, message):
+    with pytest.raises(ViewerError, match=message):
+        Capture(**options)

@@ -1,9 +1,10 @@
-"""Skeleton bars: which frame pairs get one, and where the bars go."""
+"""Skeleton bars: which frame pairs get one, and where the bars go; the drawing style."""
 
 import numpy as np
+import pytest
 
-from kinframe import load_robot
-from kinframe.viz.drawing import skeleton_links
+from kinframe import KinframeError, load_robot
+from kinframe.viz.drawing import DrawingStyle, skeleton_links
 
 
 def names(robot, links):
@@ -36,3 +37,22 @@ def test_compound_frames_chain_follows_figure_3_4():
         [[[0, 0, 0], [1, 0, 0]], [[1, 0, 0], [1, 1, 0]], [[1, 1, 0], [1, 1, 1]]],
         atol=1e-12,
     )
+
+
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"rgba": (0.2, 0.5, 1.0, 0.0)}, r"opacity must be in \(0, 1\]"),
+        ({"rgba": (1.5, 0.0, 0.0)}, r"3 values in \[0, 1\]"),
+        ({"rgba": (0.5, 0.5)}, r"3 values in \[0, 1\]"),
+        ({"bar_radius": 0.0}, "bar_radius must be a positive number"),
+        ({"inflate": float("inf")}, "inflate must be a positive number"),
+    ],
+)
+def test_a_drawing_style_is_checked_once_when_made(options, message):
+    with pytest.raises(KinframeError, match=message):
+        DrawingStyle(**options)
+
+
+def test_a_drawing_style_colour_without_opacity_is_opaque():
+    assert DrawingStyle(rgba=(0.2, 0.4, 0.6)).rgba == (0.2, 0.4, 0.6, 1.0)
