@@ -116,6 +116,8 @@ class Chain:
         By the triangle inequality along the chain: a rotating joint keeps the distance from
         its origin to the next joint origin constant, a prismatic one adds at most its stroke.
         """
+        if not self.joints:
+            return 0.0  # the frame is fixed in the world: it reaches its own position only
         model = self.model
         radius = float(np.linalg.norm(model.frames[self.frame_id].placement.translation))
         for k, joint in enumerate(self.joints):

@@ -11,6 +11,7 @@ import pytest
 
 from kinframe import load_robot
 from kinframe.exceptions import UnreachableTargetError
+from kinframe.executors import SchedulerConnectionError, chunk_rng, chunk_sizes
 from kinframe.metrics import manipulability, manipulability_gradient
 from kinframe.offline import (
     FORMAT_VERSION,
@@ -20,7 +21,7 @@ from kinframe.offline import (
     load_model,
 )
 from kinframe.redundancy import null_space
-from kinframe.workspace import SchedulerConnectionError, chunk_rng, chunk_sizes, planar_kinematics
+from kinframe.workspace import planar_kinematics
 
 N_SAMPLES, CHUNK, CELL, SEED = 120_000, 16_384, 0.004, 11
 

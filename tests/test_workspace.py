@@ -9,23 +9,21 @@ import numpy as np
 import pytest
 
 from kinframe import load_robot
-from kinframe.exceptions import MissingExtraError
+from kinframe.executors import InProcess, ProcessPool, chunk_rng
 from kinframe.ik.analytic.base import NoClosedFormError
+from kinframe.model_edits import ModelEditError, with_link_lengths, with_planar_wrist
 from kinframe.workspace import (
     INFINITE_SOLUTIONS,
+    Sampling,
     WorkspaceError,
-    chunk_sizes,
     cube_rotations,
     dextrous_workspace,
-    map_chunks,
     planar_kinematics,
     planar_workspace,
     reach_bound,
     reachable_points,
     solution_count_map,
     voxel_workspace,
-    with_link_lengths,
-    with_planar_wrist,
 )
 
 PLANAR = ["planar_2r", "planar_3r", "two_dof", "utah_mit_finger", "finger_on_arm", "roger"]
@@ -97,8 +95,6 @@ def test_reach_bound_contains_every_sample(ur5):
     points = reachable_points(ur5, 20_000, seed=2, chunk_size=4096)
     assert np.linalg.norm(points - centre, axis=1).max() <= radius
     # Pinocchio FK of a few sampled configurations lands on the same points.
-    from kinframe.workspace import chunk_rng
-
     # UR5 limits are finite, so the samples of chunk 0 are uniform in [lower, upper].
     Q = chunk_rng(2, 0).uniform(ur5.lower, ur5.upper, size=(4096, ur5.nq))
     for k in (0, 17, 4095):
@@ -109,6 +105,8 @@ def test_process_pool_gives_the_same_samples_as_one_process(ur5):
     one = reachable_points(ur5, 12_000, seed=5, chunk_size=3000)
     pool = reachable_points(ur5, 12_000, seed=5, chunk_size=3000, workers=2)
     np.testing.assert_array_equal(one, pool)
+    by_object = reachable_points(ur5, 12_000, seed=5, chunk_size=3000, executor=ProcessPool(2))
+    np.testing.assert_array_equal(one, by_object)
 
 
 def test_voxel_grid_counts_every_sample_and_holds_the_points(ur5):
@@ -212,35 +210,37 @@ def test_with_planar_wrist_adds_a_joint_at_the_endpoint(planar_2r, rng):
 def test_with_link_lengths_scales_links(planar_2r):
     robot = with_link_lengths(planar_2r, (1.0, 0.25))
     np.testing.assert_allclose(robot.fk(np.array([0.0, np.pi / 2]))[:2, 3], [1.0, 0.25])
-    with pytest.raises(WorkspaceError, match="2 positive link lengths"):
+    with pytest.raises(ModelEditError, match="2 positive link lengths"):
         with_link_lengths(planar_2r, (1.0, -0.5))
 
 
-def test_chunking_and_argument_errors(planar_2r):
-    assert chunk_sizes(10, 4) == [(0, 4), (1, 4), (2, 2)]
+def test_sampling_argument_errors(planar_2r):
     with pytest.raises(WorkspaceError, match="n_samples"):
-        chunk_sizes(0, 4)
+        voxel_workspace(planar_2r, 0.1, n_samples=0)
+    with pytest.raises(WorkspaceError, match="chunk_size"):
+        reachable_points(planar_2r, 10, chunk_size=-1)
     with pytest.raises(WorkspaceError, match="cell size"):
         voxel_workspace(planar_2r, -0.1, n_samples=10)
-    with pytest.raises(WorkspaceError, match="workers"):
-        list(map_chunks(divmod, 1, [(2,), (3,)], workers=-5))
-    with pytest.raises(WorkspaceError, match="scheduler"):
-        list(map_chunks(divmod, 1, [(2,)], scheduler=42))
+    with pytest.raises(WorkspaceError, match="not both"):
+        reachable_points(planar_2r, 10, executor=ProcessPool(2), workers=2)
+    with pytest.raises(TypeError, match="n_sample\\b"):
+        voxel_workspace(planar_2r, 0.1, n_sample=10)
 
 
-def test_missing_dask_names_the_extra(monkeypatch):
-    import builtins
+def test_the_sampling_keywords_name_the_executor():
+    # What the command line passes on: None / False for options it was not given.
+    cli_defaults = {"workers": None, "scheduler": None, "progress": False}
+    assert Sampling.of(cli_defaults, 10).executor == InProcess()
+    assert Sampling.of({"workers": 0}, 10).executor == ProcessPool(0)  # 0: every core
+    assert Sampling.of({"executor": ProcessPool(2), **cli_defaults}, 10).executor == ProcessPool(2)
+    assert Sampling.of({"seed": 3}, 10) == Sampling(10, seed=3)
 
-    real_import = builtins.__import__
 
-    def fake_import(name, *args, **kwargs):
-        if name == "distributed":
-            raise ImportError("no distributed")
-        return real_import(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, "__import__", fake_import)
-    with pytest.raises(MissingExtraError, match=r"kinframe\[distributed\]"):
-        list(map_chunks(divmod, 1, [(2,)], scheduler="tcp://127.0.0.1:1"))
+def test_an_unbounded_chain_has_no_reach_bound():
+    # A floating base goes anywhere: no ball bounds the workspace.
+    robot = load_robot("planar_2r", floating_base=True)
+    with pytest.raises(WorkspaceError, match="unbounded"):
+        reach_bound(robot)
 
 
 def test_dask_cluster_gives_the_same_samples_as_one_process(ur5):

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from kinframe.model_edits import with_link_lengths, with_planar_wrist
 from kinframe.plots._mpl import Plot, chain_points, circle, draw_arm, new_figure
 from kinframe.robot import load_robot
 from kinframe.workspace import (
@@ -13,8 +14,6 @@ from kinframe.workspace import (
     dextrous_workspace,
     planar_workspace,
     solution_count_map,
-    with_link_lengths,
-    with_planar_wrist,
 )
 
 __all__ = ["dextrous_figure", "figure_3_7", "regions_figure"]

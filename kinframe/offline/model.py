@@ -1,108 +1,20 @@
-"""The maximum-manipulability off-line inverse kinematic model (section 3.6.3, Figure 3.1).
-
-For a planar, redundant robot (the Utah/MIT finger: 3 joints for an x–y fingertip), every
-fingertip position has a whole self-motion of configurations. The off-line model keeps, for
-each cell of a grid over the plane, the sampled configuration with the largest manipulability
-p = √det(J Jᵀ) (planar position task): the chapter's "most manipulable configuration of the
-finger at each position in the workspace". Built once, it answers IK queries by a table look-up
-(about a microsecond); :meth:`ManipulabilityModel.refine` then finds the most manipulable
-configuration *exactly* at the query point.
-
-Joint limits. Models are built within the robot's joint limits by default, so every answer is
-a configuration the robot can take. The chapter's Figure 3.1 ignores them (revolute joints over
-[−π, π)): ``respect_limits=False`` (``kinframe offline build --ignore-limits``) builds that
-model, whose answers may lie outside the limits; :meth:`ManipulabilityModel.limit_violations`
-names them. :meth:`ManipulabilityModel.refine` always answers within the limits, at the
-constrained optimum of p along the self-motion, and reports the limit-free optimum alongside.
-
-Building (:func:`build_manipulability_model`) streams chunks of uniformly sampled
-configurations (closed-form vectorised kinematics, :func:`kinframe.workspace.planar_kinematics`)
-and keeps only the per-cell best of each chunk, so a 10⁷-sample map never holds more than one
-chunk of samples. The chunks run in this process by default, on a process pool
-(``workers``), or on a Dask cluster (``scheduler``, the ``distributed`` extra). The merge is
-order-independent (ties go to the lower chunk index), so every execution mode gives the same
-model for the same seed.
-
-File format (``.npz``, :data:`FORMAT_VERSION` = 2), written by :meth:`ManipulabilityModel.save`
-with NumPy only (no pickles):
-
-=================  ============================  ===============================================
-key                shape / type                  meaning
-=================  ============================  ===============================================
-format_version     int                           2
-robot              str                           robot name
-frame              str                           the modelled frame (e.g. ``fingertip``)
-joint_names        str (nq,)                     order of the configuration entries
-origin             float (2,)                    world x, y [m] of the lower corner of cell 0, 0
-cell_size          float                         cell edge [m]
-height             float                         z [m] of the plane of motion
-q                  float (nx, ny, nq)            best configuration per cell [rad]; NaN if empty
-manipulability     float (nx, ny)                its manipulability [m²]; NaN if empty
-n_samples          int                           configurations sampled
-seed               int                           random seed
-respect_limits     bool                          whether samples respected the joint limits
-lower, upper       float (nq,)                   the robot's joint limits [rad, m]
-=================  ============================  ===============================================
-
-Cell ``(ix, iy)`` covers x ∈ [origin_x + ix·h, origin_x + (ix + 1)·h) and likewise in y.
-Version 1 files (no limits) are refused with a request to rebuild.
-"""
+"""The off-line model: a grid of the most manipulable configurations, and its run-time queries."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from kinframe.exceptions import KinframeError, UnreachableTargetError
+from kinframe.exceptions import UnreachableTargetError
+from kinframe.offline.errors import OfflineModelError
+from kinframe.offline.files import read_fields, write_model
 from kinframe.refinement import Refinement, SelfMotionProblem
 from kinframe.robot import Robot
-from kinframe.workspace import (
-    DEFAULT_CHUNK,
-    PlanarKinematics,
-    centred_grid,
-    chunk_rng,
-    chunk_sizes,
-    map_chunks,
-    planar_kinematics,
-    sampling_box,
-)
 
-__all__ = [
-    "FORMAT_VERSION",
-    "ManipulabilityModel",
-    "OfflineModelError",
-    "Refinement",
-    "build_manipulability_model",
-    "load_model",
-]
-
-#: Version of the ``.npz`` layout written by :meth:`ManipulabilityModel.save`.
-FORMAT_VERSION = 2
-
-_KEYS = (
-    "format_version",
-    "robot",
-    "frame",
-    "joint_names",
-    "origin",
-    "cell_size",
-    "height",
-    "q",
-    "manipulability",
-    "n_samples",
-    "seed",
-    "respect_limits",
-    "lower",
-    "upper",
-)
-
-
-class OfflineModelError(KinframeError):
-    """An off-line model cannot be built, read or used as asked."""
+__all__ = ["ManipulabilityModel", "load_model"]
 
 
 @dataclass(frozen=True)
@@ -167,7 +79,7 @@ class ManipulabilityModel:
         object.__setattr__(self, "q", q)
         object.__setattr__(self, "manipulability", m)
         object.__setattr__(self, "origin", origin)
-        # Plain Python numbers: the look-up of :meth:`query` then costs about a microsecond.
+        # Plain Python numbers: the scalar look-up of :meth:`query` stays free of NumPy calls.
         lookup = (float(origin[0]), float(origin[1]), 1.0 / self.cell_size, *q.shape[:2])
         object.__setattr__(self, "_lookup", lookup)
 
@@ -289,7 +201,6 @@ class ManipulabilityModel:
         x: float,
         y: float,
         *,
-        maximize: bool = True,
         tol: float = 1e-10,
         max_iterations: int = 200,
     ) -> Refinement:
@@ -318,8 +229,6 @@ class ManipulabilityModel:
         Args:
             robot: the modelled robot (its limits are the constraints).
             x, y: the point [m] (world).
-            maximize: climb p; False returns the first configuration within the limits found
-                at the point (no optimisation, no limit-free value).
             tol: position tolerance [m].
             max_iterations: ascent iteration cap.
 
@@ -346,9 +255,6 @@ class ManipulabilityModel:
                     "workspace the limits allow)"
                 )
             bounded_starts = [seed]
-        if not maximize:
-            q = bounded_starts[0]
-            return problem.result(q, problem.ascent_state(q), None, 0)
         best = max(
             (problem.ascend(q0, max_iterations) for q0 in bounded_starts),
             key=lambda a: a.manipulability,
@@ -363,28 +269,8 @@ class ManipulabilityModel:
 
     # -- files ------------------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
-        """Write the model as a compressed ``.npz`` (layout in the module docstring)."""
-        path = Path(path)
-        if path.suffix != ".npz":
-            path = path.with_suffix(".npz")
-        np.savez_compressed(
-            path,
-            format_version=np.int64(FORMAT_VERSION),
-            robot=np.str_(self.robot),
-            frame=np.str_(self.frame),
-            joint_names=np.array(self.joint_names, dtype=str),
-            origin=self.origin,
-            cell_size=np.float64(self.cell_size),
-            height=np.float64(self.height),
-            q=self.q,
-            manipulability=self.manipulability,
-            n_samples=np.int64(self.n_samples),
-            seed=np.int64(self.seed),
-            respect_limits=np.bool_(self.respect_limits),
-            lower=self.lower,
-            upper=self.upper,
-        )
-        return path
+        """Write the model as a compressed ``.npz`` (layout in :mod:`kinframe.offline.files`)."""
+        return write_model(self, path)
 
     @classmethod
     def load(cls, path: str | Path) -> ManipulabilityModel:
@@ -393,170 +279,9 @@ class ManipulabilityModel:
         Raises:
             OfflineModelError: the file is missing, not a model, or of another format version.
         """
-        path = Path(path)
-        if not path.is_file():
-            raise OfflineModelError(
-                f"no model file {path}; build one with build_manipulability_model"
-            )
-        try:
-            with np.load(path, allow_pickle=False) as npz:
-                data = {k: npz[k] for k in npz.files}
-        except (OSError, ValueError):
-            raise OfflineModelError(
-                f"{path} is not a kinframe off-line model (.npz written by "
-                "`kinframe offline build` or ManipulabilityModel.save)"
-            ) from None
-        if "format_version" not in data:
-            raise OfflineModelError(
-                f"{path} is not a kinframe off-line model: missing ['format_version']"
-            )
-        version = int(data["format_version"])
-        if version != FORMAT_VERSION:
-            raise OfflineModelError(
-                f"{path} has format version {version}; this kinframe reads version "
-                f"{FORMAT_VERSION}: rebuild the model (kinframe offline build)"
-            )
-        missing = [k for k in _KEYS if k not in data]
-        if missing:
-            raise OfflineModelError(f"{path} is not a kinframe off-line model: missing {missing}")
-        return cls(
-            robot=str(data["robot"]),
-            frame=str(data["frame"]),
-            joint_names=tuple(str(n) for n in data["joint_names"]),
-            origin=data["origin"],
-            cell_size=float(data["cell_size"]),
-            height=float(data["height"]),
-            q=data["q"],
-            manipulability=data["manipulability"],
-            n_samples=int(data["n_samples"]),
-            seed=int(data["seed"]),
-            respect_limits=bool(data["respect_limits"]),
-            lower=data["lower"],
-            upper=data["upper"],
-        )
+        return cls(**read_fields(path))
 
 
 def load_model(path: str | Path) -> ManipulabilityModel:
     """Read a model file (see :meth:`ManipulabilityModel.load`)."""
     return ManipulabilityModel.load(path)
-
-
-# -- building -------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class _MapJob:
-    """What a chunk needs: the kinematics, the sampling box and the grid."""
-
-    kinematics: PlanarKinematics
-    lower: np.ndarray
-    upper: np.ndarray
-    seed: int
-    origin: np.ndarray
-    cell_size: float
-    shape: tuple[int, int]
-
-
-def _best_in_chunk(job: _MapJob, index: int, n: int):
-    """The best sample of each cell hit by chunk ``index``: (cells, manipulability, θ)."""
-    rng = chunk_rng(job.seed, index)
-    theta = rng.uniform(job.lower, job.upper, size=(n, job.lower.size))
-    p, m = job.kinematics.manipulability(theta)
-    idx = np.floor((p - job.origin) / job.cell_size).astype(np.int64)
-    inside = np.all((idx >= 0) & (idx < np.array(job.shape)), axis=1)
-    cells = np.ravel_multi_index(tuple(idx[inside].T), job.shape)
-    m, theta = m[inside], theta[inside]
-    # Sort by cell, then by decreasing p (stable: ties keep the sample order); the first entry
-    # of each cell is its best sample.
-    order = np.lexsort((-m, cells))
-    sorted_cells = cells[order]
-    first = np.ones(sorted_cells.size, dtype=bool)
-    first[1:] = sorted_cells[1:] != sorted_cells[:-1]
-    pick = order[first]
-    return cells[pick], m[pick], theta[pick]
-
-
-def build_manipulability_model(
-    robot: Robot,
-    frame: str | None = None,
-    *,
-    cell_size: float,
-    n_samples: int = 1_000_000,
-    seed: int = 0,
-    respect_limits: bool = True,
-    chunk_size: int = DEFAULT_CHUNK,
-    workers: int | None = None,
-    scheduler: Any = None,
-    progress: bool = False,
-) -> ManipulabilityModel:
-    """Build the maximum-manipulability off-line IK model of a planar frame (Figure 3.1).
-
-    Args:
-        robot: a planar robot (e.g. ``utah_mit_finger``).
-        frame: the modelled frame (the robot's default if ``None``).
-        cell_size: grid cell edge [m] (1 mm suits the finger, whose reach is 0.102 m).
-        n_samples: configurations sampled uniformly (10⁷ is fine: memory is one chunk).
-        seed: random seed; the model depends only on (seed, n_samples, chunk_size).
-        respect_limits: sample within the joint limits (the default), so every stored
-            configuration is one the robot can take; False reproduces the chapter's Figure 3.1,
-            whose revolute joints span [−π, π) (the model then answers with configurations
-            outside the limits, which :meth:`ManipulabilityModel.limit_violations` names).
-        chunk_size: samples per chunk.
-        workers: processes for a local pool (see :func:`kinframe.workspace.map_chunks`).
-        scheduler: a Dask ``distributed.Client`` or scheduler address (``"tcp://…:8786"``).
-        progress: show a tqdm progress bar.
-
-    Raises:
-        OfflineModelError: the frame's chain is not planar (the model is of x–y positions).
-    """
-    from kinframe.ik.analytic.base import NoClosedFormError
-
-    try:
-        kin = planar_kinematics(robot, frame)
-    except NoClosedFormError as exc:
-        raise OfflineModelError(
-            f"the off-line model (Figure 3.1) maps x–y positions of a planar chain, and "
-            f"{exc.robot}'s frame {exc.frame!r} is not one: {exc.problem}; for the IK of "
-            f"{exc.robot} use `kinframe ik {exc.robot} --target X Y Z`"
-        ) from None
-    lo, hi = sampling_box(kin.lower, kin.upper, np.array(kin.kinds) == "R", respect_limits)
-    origin, shape = centred_grid(kin.base, kin.reach, cell_size)
-    job = _MapJob(kin, lo, hi, int(seed), origin, float(cell_size), shape)
-    n_cells = int(np.prod(shape))
-    best_m = np.full(n_cells, -np.inf)
-    best_chunk = np.full(n_cells, np.iinfo(np.int64).max, dtype=np.int64)
-    best_theta = np.full((n_cells, kin.n_joints), np.nan)
-    for index, (cells, m, theta) in map_chunks(
-        _best_in_chunk,
-        job,
-        chunk_sizes(n_samples, chunk_size),
-        workers=workers,
-        scheduler=scheduler,
-        progress=progress,
-        description=f"{robot.name} manipulability map",
-    ):
-        # Order-independent merge: a larger p wins; equal p goes to the lower chunk index.
-        old_m, old_chunk = best_m[cells], best_chunk[cells]
-        win = (m > old_m) | ((m == old_m) & (index < old_chunk))
-        cells = cells[win]
-        best_m[cells] = m[win]
-        best_chunk[cells] = index
-        best_theta[cells] = theta[win]
-    filled = np.isfinite(best_m)
-    q = np.full((n_cells, robot.nq), np.nan)
-    q[filled] = robot.neutral()
-    q[np.ix_(filled, kin.q_indices)] = best_theta[filled]
-    m = np.where(filled, best_m, np.nan)
-    return ManipulabilityModel(
-        robot=robot.name,
-        frame=kin.frame,
-        joint_names=tuple(robot.joint_names),
-        origin=origin,
-        cell_size=float(cell_size),
-        height=kin.height,
-        q=q.reshape(*shape, robot.nq),
-        manipulability=m.reshape(shape),
-        n_samples=int(n_samples),
-        seed=int(seed),
-        respect_limits=bool(respect_limits),
-        lower=robot.lower,
-        upper=robot.upper,
-    )
