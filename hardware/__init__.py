@@ -1,22 +1,23 @@
 """Hardware front end for kinframe: the Rhino XR arm and its Mark III controller.
 
-This package depends on :mod:`kinframe`; kinframe never imports it. Install the serial extra
-with ``pip install 'kinframe[hardware]'``.
+The ``hardware/`` folder of the repository installs as ``kinframe_hardware``. It depends on
+:mod:`kinframe`; kinframe never imports it. Install the serial extra with
+``pip install 'kinframe[hardware]'``.
 
 Layers, one module each (see ``hardware/README.md``):
 
-* :mod:`hardware.protocol` — Mark III commands and replies;
-* :mod:`hardware.link` — the serial link (pyserial), timeouts and retries;
-* :mod:`hardware.controller` — motor moves, error registers, switches, host-kept positions;
-* :mod:`hardware.calibration` — encoder counts ↔ joint angles;
-* :mod:`hardware.homing` — finding the home switches;
-* :mod:`hardware.journal` — the session journal;
-* :mod:`hardware.arm` — :class:`RhinoArm`, a session with soft limits, FK and IK;
-* :mod:`hardware.emulator` — an emulated controller on a pseudo-terminal;
-* :mod:`hardware.cli` — ``kinframe rhino ...``.
+* :mod:`kinframe_hardware.protocol` — Mark III commands and replies;
+* :mod:`kinframe_hardware.link` — the serial link (pyserial), timeouts and retries;
+* :mod:`kinframe_hardware.controller` — motor moves, error registers, switches, host-kept positions;
+* :mod:`kinframe_hardware.calibration` — encoder counts ↔ joint angles;
+* :mod:`kinframe_hardware.homing` — finding the home switches;
+* :mod:`kinframe_hardware.journal` — the session journal;
+* :mod:`kinframe_hardware.arm` — :class:`RhinoArm`, a session with soft limits, FK and IK;
+* :mod:`kinframe_hardware.signals` — the stop signals while a session is open;
+* :mod:`kinframe_hardware.emulator` — an emulated controller on a pseudo-terminal;
+* :mod:`kinframe_hardware.cli` — ``kinframe rhino ...``.
 
-Names are imported lazily so that ``python -m hardware.emulator`` starts without loading
-Pinocchio.
+Names are imported lazily: using one layer (the emulator, say) does not import the others.
 """
 
 from __future__ import annotations
@@ -48,26 +49,26 @@ __all__ = [
 ]
 
 _WHERE = {
-    "ArmState": "hardware.arm",
-    "RhinoArm": "hardware.arm",
-    "Calibration": "hardware.calibration",
-    "default_calibration": "hardware.calibration",
-    "load_calibration": "hardware.calibration",
-    "MarkIIIController": "hardware.controller",
-    "MotionSettings": "hardware.controller",
-    "EmulatorProcess": "hardware.emulator.process",
-    "CalibrationError": "hardware.exceptions",
-    "HomingError": "hardware.exceptions",
-    "RhinoError": "hardware.exceptions",
-    "RhinoLinkError": "hardware.exceptions",
-    "SoftLimitError": "hardware.exceptions",
-    "StallError": "hardware.exceptions",
-    "HomingSettings": "hardware.homing",
-    "Journal": "hardware.journal",
-    "read_journal": "hardware.journal",
-    "LinkSettings": "hardware.link",
-    "RhinoLink": "hardware.link",
-    "ProtocolSettings": "hardware.protocol",
+    "ArmState": ".arm",
+    "RhinoArm": ".arm",
+    "Calibration": ".calibration",
+    "default_calibration": ".calibration",
+    "load_calibration": ".calibration",
+    "MarkIIIController": ".controller",
+    "MotionSettings": ".controller",
+    "EmulatorProcess": ".emulator.process",
+    "CalibrationError": ".exceptions",
+    "HomingError": ".exceptions",
+    "RhinoError": ".exceptions",
+    "RhinoLinkError": ".exceptions",
+    "SoftLimitError": ".exceptions",
+    "StallError": ".exceptions",
+    "HomingSettings": ".homing",
+    "Journal": ".journal",
+    "read_journal": ".journal",
+    "LinkSettings": ".link",
+    "RhinoLink": ".link",
+    "ProtocolSettings": ".protocol",
 }
 
 
@@ -75,8 +76,8 @@ def __getattr__(name: str) -> Any:
     try:
         module = _WHERE[name]
     except KeyError:
-        raise AttributeError(f"module 'hardware' has no attribute {name!r}") from None
-    return getattr(importlib.import_module(module), name)
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+    return getattr(importlib.import_module(module, __name__), name)
 
 
 def __dir__() -> list[str]:

@@ -3,32 +3,33 @@
 Homework 9 asks for an interface that homes the robot, keeps track of its state "by
 transforming the encoder values on the robot to joint angles expressed in radians", and maps
 tasks between the world frame and joint space. :class:`RhinoArm` does that on top of
-:class:`~hardware.controller.MarkIIIController`:
+:class:`~kinframe_hardware.controller.MarkIIIController`:
 
-* the state is the host-kept motor counts → joint angles (:mod:`hardware.calibration`) → the
-  tool pose by kinframe's forward kinematics (``load_robot("rhino_xr").fk(q)``, frame ``tool``);
-* world-frame moves go through the Rhino's analytic IK
-  (``kinframe.ik.analytic.rhino.RhinoXRSolver``), taking the branch nearest the current posture;
+* the state is the host-kept motor counts → joint angles
+  (:mod:`kinframe_hardware.calibration`) → the tool pose by kinframe's forward kinematics
+  (``load_robot("rhino_xr").fk(q)``, frame ``tool``);
+* world-frame moves ask kinframe's IK (``solve_ik`` with a ``rhino_target``: the Rhino's closed
+  form, every branch), and take the branch within the soft limits nearest the current posture;
 * safety: targets outside the soft limits (the URDF's limits ∩ the calibration's ranges) or
   unreachable are refused before any byte is sent; any error, timeout or KeyboardInterrupt
   while the controller is being driven stops every motor (``Q``) before it reaches the caller;
 * every catchable end of a session sends ``Q`` first: an exception, a normal close, and the
-  stop signals SIGINT, SIGTERM, SIGHUP and SIGQUIT (:data:`STOP_SIGNALS`), which the session
-  turns into exceptions (``KeyboardInterrupt``, :class:`SignalReceived`) while it is open. A
+  stop signals SIGINT, SIGTERM, SIGHUP and SIGQUIT (:mod:`kinframe_hardware.signals`), which the
+  session turns into exceptions (``KeyboardInterrupt``, ``SignalReceived``) while it is open. A
   signal that arrives while the motors are being stopped or a journal record is being written
   waits until that is done, so the stop is never cut short and the journal never loses a line;
 * after a ``Q`` cut a move short the counts are estimates, off by up to ``max_outstanding``
   counts per cut (:meth:`RhinoArm.count_bounds`): until the arm is homed again, joints that move
   keep that margin from every soft limit (:class:`EstimateMarginError`);
 * nothing is lost: every command, reply and state estimate goes to the session journal
-  (:mod:`hardware.journal`).
+  (:mod:`kinframe_hardware.journal`).
 
 Example::
 
     with RhinoArm("/dev/ttyUSB0", journal="rhino.jsonl") as arm:
         arm.home()
         arm.move_joints([0.3, -0.5, 0.8, 0.4, 0.0])      # waist..wrist_roll [rad]
-        arm.move_to(0.35, 0.1, 0.15, pitch=1.2, roll=0.0)  # tool point [m], world frame
+        arm.move_to([0.35, 0.1, 0.15], pitch=1.2, roll=0.0)  # tool point [m], world frame
         arm.grip("close")
         print(arm.state().position)
 """
@@ -36,45 +37,45 @@ Example::
 from __future__ import annotations
 
 import os
-import signal
-import threading
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from hardware.calibration import (
+from kinframe.exceptions import ConfigurationError, UnreachableTargetError
+from kinframe.ik import IKReason, solve_ik
+from kinframe.ik.analytic.rhino import rhino_target
+from kinframe.robot import Robot, load_robot
+
+from .calibration import (
     JOINTS,
-    MAX_COUNTS,
     Calibration,
     default_calibration,
     load_calibration,
 )
-from hardware.controller import MarkIIIController, MotionSettings
-from hardware.exceptions import (
+from .controller import MarkIIIController, MotionSettings
+from .exceptions import (
     CalibrationError,
     NotHomedError,
     RhinoError,
     SoftLimitError,
     StopFailedError,
 )
-from hardware.homing import HomingReport, HomingSettings, home_arm
-from hardware.journal import Journal, read_journal
-from hardware.link import LinkSettings, RhinoLink
-from hardware.protocol import ProtocolSettings, check_motor
-from kinframe.exceptions import ConfigurationError, UnreachableTargetError
-from kinframe.robot import Robot, load_robot
+from .homing import HomingReport, HomingSettings, home_arm
+from .journal import Journal, resume_counts
+from .link import LinkSettings, RhinoLink
+from .protocol import ProtocolSettings, check_motor
+from .signals import StopSignals, signal_exception
 
 __all__ = [
     "GRIP_ACTIONS",
     "REFUSALS",
-    "STOP_SIGNALS",
     "ArmState",
     "EstimateMarginError",
     "RhinoArm",
-    "SignalReceived",
 ]
 
 GRIP_ACTIONS = ("open", "close")
@@ -87,38 +88,6 @@ REFUSALS: tuple[type[Exception], ...] = (
     ConfigurationError,
     CalibrationError,
 )
-
-#: The signals an open session catches (where the platform has them): each stops every motor
-#: (``Q``) and closes the journal before the session ends. SIGKILL cannot be caught.
-STOP_SIGNALS: tuple[int, ...] = tuple(
-    getattr(signal, name)
-    for name in ("SIGINT", "SIGTERM", "SIGHUP", "SIGQUIT")
-    if hasattr(signal, name)
-)
-
-
-class SignalReceived(SystemExit):
-    """SIGTERM, SIGHUP or SIGQUIT ended a session (SIGINT stays a ``KeyboardInterrupt``).
-
-    A :class:`SystemExit` whose code is the shell's convention for a death by signal,
-    128 + the signal number, so that a program left by it exits with that status.
-
-    Attributes:
-        signum: the signal number.
-        name: its name (``"SIGTERM"``).
-    """
-
-    def __init__(self, signum: int) -> None:
-        self.signum = int(signum)
-        self.name = signal.Signals(self.signum).name
-        super().__init__(128 + self.signum)
-
-    def __str__(self) -> str:
-        return f"{self.name} received"
-
-
-def _signal_exception(signum: int) -> BaseException:
-    return KeyboardInterrupt() if signum == signal.SIGINT else SignalReceived(signum)
 
 
 class EstimateMarginError(SoftLimitError):
@@ -140,60 +109,6 @@ class EstimateMarginError(SoftLimitError):
             f"off by up to that many times its outstanding steps, and moves keep that margin "
             f"from every limit; home the arm to move over the full range)",
         )
-
-
-class _Signals:
-    """The stop signals, turned into exceptions in the main thread while a session is open.
-
-    Used as a context manager it marks a section that a signal must not cut short (a stop, a
-    journal record, the close): a signal arriving inside waits, and is raised when the
-    outermost section ends without an exception of its own.
-    """
-
-    def __init__(self) -> None:
-        self.depth = 0
-        self.pending: int | None = None
-        self.received: list[str] = []
-        self._previous: dict[int, object] = {}
-
-    def install(self) -> None:
-        """Catch the stop signals that still have their default disposition."""
-        if threading.current_thread() is not threading.main_thread():
-            return  # only the main thread may set handlers (and receives the signals)
-        for signum in STOP_SIGNALS:
-            current = signal.getsignal(signum)
-            default = signal.default_int_handler if signum == signal.SIGINT else signal.SIG_DFL
-            # Ignored (nohup) or handled by the program: its choice, left alone.
-            if current is default:
-                self._previous[signum] = signal.signal(signum, self._handle)
-
-    def restore(self) -> None:
-        """Give the signals back their previous handlers."""
-        for signum, handler in self._previous.items():
-            signal.signal(signum, handler)
-        self._previous.clear()
-
-    def take_pending(self) -> int | None:
-        signum, self.pending = self.pending, None
-        return signum
-
-    def _handle(self, signum: int, frame: object) -> None:
-        self.received.append(signal.Signals(signum).name)
-        if self.depth:
-            # A termination request outranks an interrupt; either waits for the section.
-            if self.pending is None or self.pending == signal.SIGINT:
-                self.pending = signum
-            return
-        raise _signal_exception(signum)
-
-    def __enter__(self) -> _Signals:
-        self.depth += 1
-        return self
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        self.depth -= 1
-        if self.depth == 0 and exc_type is None and self.pending is not None:
-            raise _signal_exception(self.take_pending())
 
 
 @dataclass(frozen=True, eq=False)
@@ -247,7 +162,7 @@ class RhinoArm:
 
     Args:
         port: pyserial URL of the controller (``/dev/ttyUSB0``, a pty path, ``socket://...``).
-        calibration: a :class:`~hardware.calibration.Calibration`, a path to a calibration
+        calibration: a :class:`~kinframe_hardware.calibration.Calibration`, a path to a calibration
             file, or ``None`` for PROTOCOL.md's XR-3 defaults.
         journal: path of the session journal (JSON lines, appended to), or ``None``.
         link: serial settings, timeouts, retries.
@@ -260,13 +175,13 @@ class RhinoArm:
             the jaws close to a stall.
         resume: continue from the last state of a cleanly closed session in ``journal`` (the
             arm must not have moved since); otherwise the arm must be homed before moving.
-        catch_signals: while the session is open, catch the :data:`STOP_SIGNALS` that have
+        catch_signals: while the session is open, catch the stop signals that have
             their default disposition (in the main thread) so that each stops the motors and
             closes the journal before the program ends; handlers a program set itself are
             left alone.
     """
 
-    def __init__(
+    def __init__(  # noqa: PLR0913  keyword-only settings of one session, each optional
         self,
         port: str,
         *,
@@ -334,9 +249,8 @@ class RhinoArm:
         self._controller: MarkIIIController | None = None
         self._homed = False
         self._handled: BaseException | None = None
-        self._solver = None
         self.catch_signals = bool(catch_signals)
-        self._signals = _Signals()
+        self._signals = StopSignals()
         # The journal's count of commands sent, right after the last Q (None: no Q yet):
         # nothing sent since means every motor is already stopped.
         self._stop_mark: int | None = None
@@ -351,9 +265,13 @@ class RhinoArm:
 
         From here until :meth:`close`, the stop signals are caught (``catch_signals``).
         """
-        resumed = self._resume_counts() if self.resume else None
+        resumed = (
+            resume_counts(self.journal_path, self.port)
+            if self.resume and self.journal_path is not None
+            else None
+        )
         self.journal = Journal(self.journal_path)
-        self._signals = _Signals()
+        self._signals = StopSignals()
         self.journal.guard = self._signals  # a signal never cuts a record in two
         if self.catch_signals:
             self._signals.install()
@@ -442,7 +360,7 @@ class RhinoArm:
         if pending is not None and ending is None:
             # Received while closing a session that was ending normally: it ends the program
             # now, as it would have without the session.
-            raise _signal_exception(pending)
+            raise signal_exception(pending)
 
     def __enter__(self) -> RhinoArm:
         return self.open()
@@ -621,7 +539,7 @@ class RhinoArm:
         return report
 
     # -- joint space ----------------------------------------------------------------------------
-    def check_target(self, q_target: Sequence[float]) -> np.ndarray:
+    def check_target(self, q_target: ArrayLike) -> np.ndarray:
         """Validate a joint target (5 arm values, or 6 with the gripper) against the soft limits.
 
         Returns the 6-vector (the current gripper opening filled in). Sends nothing.
@@ -696,7 +614,7 @@ class RhinoArm:
             )
         return targets
 
-    def move_joints(self, q_target: Sequence[float], timeout: float | None = None) -> ArmState:
+    def move_joints(self, q_target: ArrayLike, timeout: float | None = None) -> ArmState:
         """Move to joint values (waist..wrist_roll [rad], optional gripper [m]) and wait.
 
         The target is checked against the soft limits before anything is sent; the move is
@@ -705,7 +623,7 @@ class RhinoArm:
         Args:
             q_target: 5 or 6 joint values.
             timeout: seconds for the whole move (default: from the travel, see
-                :class:`~hardware.controller.MotionSettings`).
+                :class:`~kinframe_hardware.controller.MotionSettings`).
 
         Raises:
             SoftLimitError: outside the soft limits (nothing sent).
@@ -728,30 +646,55 @@ class RhinoArm:
         return self.move_joints(q, timeout)
 
     # -- world frame ----------------------------------------------------------------------------
-    def solve(self, x: float, y: float, z: float, pitch: float, roll: float = 0.0) -> np.ndarray:
-        """Joint values (6, gripper kept) reaching tool point (x, y, z) [m, world frame] with
-        gripper ``pitch`` and ``roll`` [rad] (see :class:`kinframe.ik.base.Target`), nearest to
-        the current posture and within the soft limits. Sends nothing.
+    def solve(self, position: ArrayLike, pitch: float, roll: float = 0.0) -> np.ndarray:
+        """Joint values (6, gripper kept) that put the tool point at ``position`` (x, y, z) [m,
+        world frame] with gripper ``pitch`` and ``roll`` [rad] (see
+        :mod:`kinframe.ik.analytic.rhino`): of every closed-form branch within the soft limits,
+        the one nearest the current posture. Sends nothing.
 
         Raises:
+            ConfigurationError: ``position`` is not 3 coordinates.
             UnreachableTargetError: no IK solution, or none within the soft limits.
         """
-        from kinframe.ik.base import Target
-
-        solver = self._ik_solver()
-        q_now = self._estimate().q
-        target = Target(np.array([x, y, z], dtype=float), pitch=float(pitch), roll=float(roll))
-        result = solver.solve(target, q_ref=q_now)
-        where = f"tool at ({x:g}, {y:g}, {z:g}) m, pitch {pitch:g}, roll {roll:g} rad"
-        if not result.solutions:
-            self.journal.record("event", what="refused", reason=result.reason, target=[x, y, z])
-            raise UnreachableTargetError(
-                f"{where} is not reachable ({result.reason or 'no solution'}); nothing sent",
-                reason=result.reason or "out of reach",
+        point = np.asarray(position, dtype=float).reshape(-1)
+        if point.shape != (3,):
+            raise ConfigurationError(
+                f"a tool position has 3 coordinates x, y, z [m], got {point.size}"
             )
+        goal = rhino_target(point, pitch=pitch, roll=roll)
+        where = (
+            f"tool at ({', '.join(f'{v:g}' for v in goal.position)}) m, pitch {pitch:g}, "
+            f"roll {roll:g} rad"
+        )
+        q_now = self._estimate().q
+        # The resolution layer picks the Rhino's closed form from the model and returns every
+        # branch within the URDF's limits, nearest to q_now first.
+        result = solve_ik(self.robot, goal, "tool", method="analytic", q0=q_now)
+        if not result.solutions:
+            self.journal.record(
+                "event", what="refused", reason=result.message, target=goal.position
+            )
+            raise UnreachableTargetError(
+                f"{where} is not reachable ({result.message or 'no solution'}); nothing sent",
+                reason=(result.reason or IKReason.OUT_OF_REACH).value,
+            )
+        best = self._nearest_admissible(result.solutions, q_now, where, goal.position)
+        reached = self.robot.fk(best, "tool")[:3, 3]
+        miss = float(np.linalg.norm(reached - goal.position))
+        if miss > 1e-6:
+            raise RhinoError(
+                f"the IK solution misses {where} by {miss:.3g} m (a solver fault); nothing sent"
+            )
+        return best
+
+    def _nearest_admissible(
+        self, solutions: Sequence[np.ndarray], q_now: np.ndarray, where: str, point: np.ndarray
+    ) -> np.ndarray:
+        """The IK solution within the soft limits (and the estimate margin) nearest ``q_now``,
+        the gripper kept at its opening."""
         candidates = []
         narrowed = False
-        for solution in result.solutions:
+        for solution in solutions:
             q = np.asarray(solution, dtype=float).reshape(-1).copy()
             q[-1] = q_now[-1]  # the gripper keeps its opening
             if self._violations(q, self.lower, self.upper):
@@ -762,7 +705,7 @@ class RhinoArm:
                 continue
             candidates.append(q)
         if not candidates:
-            self.journal.record("event", what="refused", reason="soft limits", target=[x, y, z])
+            self.journal.record("event", what="refused", reason="soft limits", target=point)
             why = (
                 " (narrowed by the margin estimated counts keep until the arm is homed again)"
                 if narrowed
@@ -770,48 +713,35 @@ class RhinoArm:
             )
             raise UnreachableTargetError(
                 f"{where}: every IK solution is outside the soft limits{why}; nothing sent",
-                reason="outside joint limits",
+                reason=IKReason.OUTSIDE_LIMITS.value,
             )
         # The branch nearest the current posture moves the arm least.
-        best = min(candidates, key=lambda q: float(np.linalg.norm(q[:-1] - q_now[:-1])))
-        reached = self.robot.fk(best, "tool")[:3, 3]
-        miss = float(np.linalg.norm(reached - target.position))
-        if miss > 1e-6:
-            raise RhinoError(
-                f"the IK solution misses {where} by {miss:.3g} m (a solver fault); nothing sent"
-            )
-        return best
+        return min(candidates, key=lambda q: float(np.linalg.norm(q[:-1] - q_now[:-1])))
 
     def move_to(
         self,
-        x: float,
-        y: float,
-        z: float,
+        position: ArrayLike,
         pitch: float,
         roll: float = 0.0,
         timeout: float | None = None,
     ) -> ArmState:
-        """Move the tool point to (x, y, z) [m, world frame] with ``pitch``, ``roll`` [rad].
+        """Move the tool point to ``position`` (x, y, z) [m, world frame] with ``pitch``,
+        ``roll`` [rad].
 
         Unreachable targets and solutions outside the soft limits are refused before any byte
         is sent. See :meth:`solve` and :meth:`move_joints`.
         """
         self._require_homed()
-        q = self.solve(x, y, z, pitch, roll)
-        self.journal.record("event", what="goto", target=[x, y, z], pitch=pitch, roll=roll, q=q)
+        q = self.solve(position, pitch, roll)
+        self.journal.record(
+            "event",
+            what="goto",
+            target=np.asarray(position, dtype=float),
+            pitch=pitch,
+            roll=roll,
+            q=q,
+        )
         return self.move_joints(q, timeout)
-
-    def _ik_solver(self):
-        if self._solver is None:
-            try:
-                from kinframe.ik.analytic.rhino import RhinoXRSolver
-            except ImportError as exc:
-                raise RhinoError(
-                    f"world-frame moves need kinframe.ik.analytic.rhino.RhinoXRSolver, which "
-                    f"cannot be imported ({exc}); use joint moves"
-                ) from None
-            self._solver = RhinoXRSolver(self.robot, frame="tool")
-        return self._solver
 
     # -- gripper --------------------------------------------------------------------------------
     def grip(self, action: str, timeout: float | None = None) -> ArmState:
@@ -850,39 +780,8 @@ class RhinoArm:
         self.journal.record("event", what="stop_all")
         return self._record_state()
 
-    # -- resuming -------------------------------------------------------------------------------
-    def _resume_counts(self) -> dict[str, int]:
-        path = self.journal_path
-        if path is None or not path.exists():
-            raise RhinoError(f"cannot resume: no journal at {path}; home the arm instead")
-        closes = [r for r in read_journal(path) if r.kind in ("close", "open")]
-        last = closes[-1] if closes else None
-        if last is None or last.kind != "close" or not last.get("clean") or not last.get("homed"):
-            raise RhinoError(
-                f"cannot resume from {path}: its last session did not close cleanly after homing "
-                f"(the host cannot know where the arm is); home the arm instead"
-            )
-        # One journal can hold sessions on several ports (the CLI's default journal takes the
-        # emulator's too): counts from another controller say nothing about this arm.
-        opened = [r for r in closes if r.kind == "open" and r.session == last.session]
-        if opened and opened[-1].get("port") != self.port:
-            raise RhinoError(
-                f"cannot resume from {path}: its last session drove {opened[-1].get('port')}, "
-                f"not {self.port}; home the arm instead"
-            )
-        counts = last["counts"]
-        if not isinstance(counts, Mapping) or not all(
-            isinstance(c, int) and not isinstance(c, bool) and abs(c) <= MAX_COUNTS
-            for c in counts.values()
-        ):
-            raise RhinoError(
-                f"cannot resume from {path}: its last counts {counts!r} are not whole counts "
-                f"within ±{MAX_COUNTS}; home the arm instead"
-            )
-        return {m: int(c) for m, c in counts.items()}
 
-
-def _plain(settings: object) -> dict:
+def _plain(settings: LinkSettings | ProtocolSettings | MotionSettings | HomingSettings) -> dict:
     """A settings dataclass as a JSON-friendly dict (for the journal)."""
     out = {}
     for f in fields(settings):

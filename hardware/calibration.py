@@ -9,7 +9,7 @@ and ``q0`` the joint values at the home landmark (the offsets)::
     counts = K · C · (q − q0)          q = q0 + C⁻¹ · K⁻¹ · counts
 
 Counts are host-kept motor positions, zero at the middle of each home switch's band (the
-gripper: a fixed opening from its closed stall, see :mod:`hardware.homing`).
+gripper: a fixed opening from its closed stall, see :mod:`kinframe_hardware.homing`).
 
 **Plausible values only.** A calibration drives the arm: a 10× typo in a scale, or an offset
 outside the joint's range, sends it past its limits. Every value is checked against a
@@ -52,9 +52,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from hardware.exceptions import CalibrationError
-from hardware.protocol import MOTORS
+from .exceptions import CalibrationError
+from .protocol import MOTORS
 
 __all__ = [
     "COUNTS_TOLERANCE",
@@ -190,6 +191,10 @@ class Calibration:
     joints: tuple[JointCalibration, ...]
     coupling: np.ndarray = field(default_factory=lambda: np.eye(len(JOINTS)))
     source: str | None = None
+    # Derived once, read-only: C⁻¹, sign × counts per unit, and the home joint values.
+    _inverse: np.ndarray = field(init=False, repr=False)
+    _scale: np.ndarray = field(init=False, repr=False)
+    _offsets: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         names = [j.joint for j in self.joints]
@@ -263,7 +268,7 @@ class Calibration:
         b = np.abs(self._vector(count_bounds))
         return np.abs(self._inverse / self._scale[np.newaxis, :]) @ b
 
-    def q_to_counts(self, q: Sequence[float]) -> np.ndarray:
+    def q_to_counts(self, q: ArrayLike) -> np.ndarray:
         """Motor counts (integers, rounded to the nearest count) for joint values ``q``.
 
         Raises:
@@ -297,7 +302,7 @@ class Calibration:
             )
         return np.rint(exact).astype(np.int64)
 
-    def counts_by_motor(self, q: Sequence[float]) -> dict[str, int]:
+    def counts_by_motor(self, q: ArrayLike) -> dict[str, int]:
         """:meth:`q_to_counts` as ``{motor: counts}``."""
         return dict(zip(self.motors, (int(c) for c in self.q_to_counts(q)), strict=True))
 
@@ -594,9 +599,9 @@ def _check_coupling(C: Any, n: int, source: str | None) -> np.ndarray:
         )
     off = np.abs(C - np.diag(diagonal))
     if np.any(off > MAX_COUPLING):
-        i, k = np.unravel_index(int(np.argmax(off)), off.shape)
+        row, col = (int(n) for n in np.unravel_index(int(np.argmax(off)), off.shape))
         raise CalibrationError(
-            f"coupling[{i}][{k}] = {C[i, k]:.6g} is outside the plausible range "
+            f"coupling[{row}][{col}] = {C[row, col]:.6g} is outside the plausible range "
             f"[{-MAX_COUPLING:g}, {MAX_COUPLING:g}] of an off-diagonal entry",
             source,
         )

@@ -5,9 +5,9 @@ pyserial URL), or, with ``--emulate``, starts the emulator on a fresh pseudo-ter
 to it, so every command runs without the arm. Moves need a homed arm: ``move``, ``goto`` and
 ``grip`` home it first unless ``--resume`` continues from the journal of a cleanly closed
 session. The commands that home or move the arm append their session to a journal,
-``--journal PATH`` or :data:`~hardware.journal.DEFAULT_JOURNAL` (``rhino.jsonl`` in the current
-folder) by default, unless ``--no-journal``; ``replay`` turns its last session into a
-trajectory for ``kinframe view``. Errors are
+``--journal PATH`` or :data:`~kinframe_hardware.journal.DEFAULT_JOURNAL` (``rhino.jsonl`` in
+the current folder) by default, unless ``--no-journal``; ``replay`` turns its last session into
+a trajectory for ``kinframe view``. Errors are
 :class:`~kinframe.KinframeError` subclasses: kinframe's ``main`` prints them as one line and
 exits non-zero.
 
@@ -28,8 +28,10 @@ from pathlib import Path
 
 import numpy as np
 
-from hardware.exceptions import RhinoError
-from hardware.journal import DEFAULT_JOURNAL
+from kinframe.cli.format import fmt_matrix, fmt_vector, parse_numbers, print_json
+
+from .exceptions import RhinoError
+from .journal import DEFAULT_JOURNAL
 
 __all__ = ["register"]
 
@@ -96,7 +98,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "emulate",
         help="run the controller emulator on a pty (prints its path; Ctrl-C to stop)",
     )
-    from hardware.emulator.options import add_emulator_arguments
+    from .emulator.options import add_emulator_arguments
 
     add_emulator_arguments(p)
     p.set_defaults(handler=cmd_emulate)
@@ -165,7 +167,8 @@ def _common_parser() -> argparse.ArgumentParser:
         "--emulator-args",
         default="",
         metavar="ARGS",
-        help='more emulator options, e.g. "--stall E" (see python -m hardware.emulator -h)',
+        help='more emulator options, e.g. "--stall E" '
+        "(see python -m kinframe_hardware.emulator -h)",
     )
     emu.add_argument(
         "--emulator-dir", metavar="PATH", help="keep the emulator's log and state here"
@@ -176,10 +179,11 @@ def _common_parser() -> argparse.ArgumentParser:
 # -- sessions ----------------------------------------------------------------------------------
 @contextmanager
 def _open_arm(args: argparse.Namespace) -> Iterator:
-    from hardware.arm import RhinoArm, SignalReceived
-    from hardware.controller import MotionSettings
-    from hardware.emulator.process import EmulatorProcess
-    from hardware.link import LinkSettings
+    from .arm import RhinoArm
+    from .controller import MotionSettings
+    from .emulator.process import EmulatorProcess
+    from .link import LinkSettings
+    from .signals import SignalReceived
 
     if not args.emulate and not args.port:
         raise RhinoError("give the controller's port (--port /dev/ttyUSB0) or --emulate")
@@ -271,8 +275,6 @@ def _print_homing(report, args: argparse.Namespace) -> None:
 
 
 def _print_state(state, args: argparse.Namespace, extra: dict | None = None) -> None:
-    from kinframe.cli._format import fmt_matrix, fmt_vector, print_json
-
     if args.json:
         print_json({**state.to_dict(), **(extra or {})})
         return
@@ -295,9 +297,7 @@ def _print_state(state, args: argparse.Namespace, extra: dict | None = None) -> 
 
 
 def _angles(values: list[str], what: str, degrees: bool, count: int) -> list[float]:
-    from kinframe.cli._format import parse_numbers
-
-    numbers = parse_numbers(values, what) or []
+    numbers = parse_numbers(values, what)
     if degrees:
         numbers = [math.radians(v) if i < count else v for i, v in enumerate(numbers)]
     return numbers
@@ -335,14 +335,12 @@ def cmd_move(args: argparse.Namespace) -> int:
 
 
 def cmd_goto(args: argparse.Namespace) -> int:
-    from kinframe.cli._format import parse_numbers
-
-    x, y, z = parse_numbers(args.xyz, "goto")
+    position = parse_numbers(args.xyz, "goto")
     pitch, roll = _angles([args.pitch, args.roll], "--pitch/--roll", args.deg, 2)
     with _open_arm(args) as arm:
-        arm.solve(x, y, z, pitch, roll)  # refuse an unreachable target before homing
+        arm.solve(position, pitch, roll)  # refuse an unreachable target before homing
         _ensure_homed(arm, args)
-        _print_state(arm.move_to(x, y, z, pitch, roll, args.timeout), args)
+        _print_state(arm.move_to(position, pitch, roll, args.timeout), args)
     return 0
 
 
@@ -354,8 +352,9 @@ def cmd_grip(args: argparse.Namespace) -> int:
 
 
 def cmd_session(args: argparse.Namespace) -> int:
-    from hardware.shell import HELP, RhinoShell
     from kinframe.cli import EXIT_ERROR
+
+    from .shell import HELP, RhinoShell
 
     interactive = sys.stdin.isatty()
     with _open_arm(args) as arm:
@@ -381,8 +380,8 @@ def _prompt_lines() -> Iterator[str]:
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
-    from hardware.calibration import JOINTS
-    from hardware.journal import read_journal, state_trajectory
+    from .calibration import JOINTS
+    from .journal import read_journal, state_trajectory
 
     session = None if args.session == "all" else args.session
     t, Q = state_trajectory(read_journal(args.journal), session=session)
@@ -396,8 +395,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_emulate(args: argparse.Namespace) -> int:
-    from hardware.emulator.options import settings_from_args
-    from hardware.emulator.server import serve
+    from .emulator.options import settings_from_args
+    from .emulator.server import ServeOptions, serve
 
     try:
         settings, faults = settings_from_args(args)
@@ -407,6 +406,5 @@ def cmd_emulate(args: argparse.Namespace) -> int:
         "Rhino XR emulator: open the pty path below as the serial port (Ctrl-C stops it)",
         file=sys.stderr,
     )
-    return serve(
-        settings, faults, link=args.link, log=args.log, state=args.state, parent=args.parent
-    )
+    files = ServeOptions(link=args.link, log=args.log, state=args.state, parent=args.parent)
+    return serve(settings, faults, files)

@@ -27,16 +27,16 @@ import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
-from hardware.exceptions import (
+from .exceptions import (
     MotionTimeoutError,
     ReplyError,
     RhinoError,
     RhinoLinkError,
     StallError,
 )
-from hardware.journal import Journal
-from hardware.link import RhinoLink
-from hardware.protocol import (
+from .journal import Journal
+from .link import RhinoLink
+from .protocol import (
     MAX_REPLY_VALUE,
     MOTORS,
     QUERY_SWITCHES_AB,
@@ -169,9 +169,33 @@ class _Motor:
         """The register is known to be zero (confirmed, or after a reset)."""
         self.recent = [0] * len(self.recent)
 
+    def at_rest(self) -> None:
+        """The register was confirmed at zero: nothing is outstanding any more."""
+        self.idle = True
+        self.direction = 0
+        self.settle()
+
+
+@dataclass
+class _Feed:
+    """One motor's part of :meth:`MarkIIIController.run` (mutable).
+
+    Attributes:
+        rest: steps of its travel not sent yet.
+        progress: when its register last drained [s, monotonic].
+        zeros: zero readings in a row since the whole travel was sent.
+        stalled: it stalled and was stopped.
+    """
+
+    rest: int
+    progress: float
+    zeros: int = 0
+    stalled: bool = False
+
 
 class MarkIIIController:
-    """Mark III commands over a :class:`~hardware.link.RhinoLink`, with host-kept positions.
+    """Mark III commands over a :class:`~kinframe_hardware.link.RhinoLink`, with host-kept
+    positions.
 
     Args:
         link: an open link.
@@ -291,7 +315,7 @@ class MarkIIIController:
         largest of the last ``bound_reads`` readings plus the steps sent since) is an invalid
         reply and is asked again like a garbled byte, so one bad reading neither moves the
         bound nor is believed. Readings that stay above it (something else moved the motor)
-        end in :class:`~hardware.exceptions.RhinoLinkError` once the retries are spent.
+        end in :class:`~kinframe_hardware.exceptions.RhinoLinkError` once the retries are spent.
         """
         motor = check_motor(motor)
         state = self._motors[motor]
@@ -417,9 +441,7 @@ class MarkIIIController:
             if time.monotonic() > deadline:
                 raise MotionTimeoutError(timeout, {motor: value})
             time.sleep(self.motion.poll_interval)
-        state.idle = True
-        state.direction = 0
-        state.settle()
+        state.at_rest()
 
     # -- chunked moves --------------------------------------------------------------------------
     def run(
@@ -447,77 +469,90 @@ class MarkIIIController:
             raise RhinoError(f"on_stall must be 'raise' or 'stop', got {on_stall!r}")
         start = time.monotonic()
         commands0 = self.commands
-        to_send: dict[str, int] = {}
+        travel = self._travel(targets)
+        if timeout is None:
+            timeout = self.motion.default_timeout(max((abs(d) for d in travel.values()), default=0))
+        deadline = start + timeout
+        active = {motor: _Feed(rest, start) for motor, rest in travel.items()}
+        stalled: list[str] = []
+        while active:
+            for motor, feed in active.items():
+                self._top_up(motor, feed)
+            if self.motion.poll_interval:
+                time.sleep(self.motion.poll_interval)
+            now = time.monotonic()
+            for motor, feed in list(active.items()):
+                if self._poll(motor, feed, now, on_stall):
+                    del active[motor]
+                    if feed.stalled:
+                        stalled.append(motor)
+            if active and time.monotonic() > deadline:
+                pending = {
+                    m: abs(self._motors[m].outstanding) + abs(f.rest) for m, f in active.items()
+                }
+                raise MotionTimeoutError(timeout, pending)
+        return RunResult(tuple(stalled), time.monotonic() - start, self.commands - commands0)
+
+    def _travel(self, targets: Mapping[str, int]) -> dict[str, int]:
+        """The steps each motor must travel to its target (motors already there left out)."""
+        travel: dict[str, int] = {}
         for motor, target in targets.items():
             state = self._idle_motor(motor, "move")
             delta = int(target) - state.commanded
             if delta:
-                to_send[check_motor(motor)] = delta
-        if timeout is None:
-            timeout = self.motion.default_timeout(
-                max((abs(d) for d in to_send.values()), default=0)
-            )
-        deadline = start + timeout
+                travel[check_motor(motor)] = delta
+        return travel
+
+    def _budget(self, positive: bool) -> int:
+        """The most steps of one direction that may be outstanding."""
         budget = self.motion.max_outstanding
-        step_max, step_min = self.protocol.step_max, self.protocol.step_min
-        if self.protocol.outstanding == "signed":
-            # A negative register can only report down to −32.
-            negative_budget = min(budget, -self.protocol.min_outstanding)
-        else:
-            negative_budget = budget
-        active = dict.fromkeys(to_send)
-        progress = dict.fromkeys(to_send, start)
-        zeros = dict.fromkeys(to_send, 0)
-        stalled: list[str] = []
-        while active:
-            for motor in list(active):
-                state = self._motors[motor]
-                rest = to_send[motor]
-                if rest:
-                    # The bound, not the last reading: a garbled low reading must not let the
-                    # register be filled past what one reply byte can report.
-                    room = (budget if rest > 0 else negative_budget) - state.bound
-                    if room >= min(self.motion.top_up, abs(rest)):
-                        chunk = min(abs(rest), room, step_max if rest > 0 else -step_min)
-                        chunk = chunk if rest > 0 else -chunk
-                        self.send_move(motor, chunk)
-                        to_send[motor] -= chunk
-                        zeros[motor] = 0
-            if self.motion.poll_interval:
-                time.sleep(self.motion.poll_interval)
-            now = time.monotonic()
-            for motor in list(active):
-                state = self._motors[motor]
-                # Progress is the median of the last readings going down, not one reading
-                # below the last: a garbled low reading must not hide a stall.
-                before = state.level
-                value = self.read_outstanding(motor)
-                if state.level < before or value == 0:
-                    progress[motor] = now
-                if value == 0 and to_send[motor] == 0:
-                    zeros[motor] += 1
-                    if zeros[motor] >= self.motion.idle_reads:
-                        state.idle = True
-                        state.direction = 0
-                        state.settle()
-                        del active[motor]
-                    continue
-                zeros[motor] = 0
-                stuck = now - progress[motor]
-                if value and stuck > self.motion.stall_time:
-                    self.journal.record(
-                        "event", what="stall", motor=motor, outstanding=value, stuck=stuck
-                    )
-                    if on_stall == "raise":
-                        raise StallError(motor, abs(value), stuck)
-                    self.stop(motor, stalled=True)
-                    to_send[motor] = 0
-                    stalled.append(motor)
-                    del active[motor]
-            if active and time.monotonic() > deadline:
-                pending = {m: abs(self._motors[m].outstanding) + abs(to_send[m]) for m in active}
-                raise MotionTimeoutError(timeout, pending)
-        return RunResult(tuple(stalled), time.monotonic() - start, self.commands - commands0)
+        if positive or self.protocol.outstanding != "signed":
+            return budget
+        return min(budget, -self.protocol.min_outstanding)  # a negative register reads ≥ −32
+
+    def _top_up(self, motor: str, feed: _Feed) -> None:
+        """Send the next chunk of ``motor``'s travel once enough of it fits in the budget."""
+        if not feed.rest:
+            return
+        forward = feed.rest > 0
+        # The bound, not the last reading: a garbled low reading must not let the register be
+        # filled past what one reply byte can report.
+        room = self._budget(forward) - self._motors[motor].bound
+        if room >= min(self.motion.top_up, abs(feed.rest)):
+            one_command = self.protocol.step_max if forward else -self.protocol.step_min
+            chunk = min(abs(feed.rest), room, one_command)
+            chunk = chunk if forward else -chunk
+            self.send_move(motor, chunk)
+            feed.rest -= chunk
+            feed.zeros = 0
+
+    def _poll(self, motor: str, feed: _Feed, now: float, on_stall: str) -> bool:
+        """Read ``motor``'s register once; True when the motor leaves the run (its move is
+        confirmed done, or it stalled and was stopped)."""
+        state = self._motors[motor]
+        # Progress is the median of the last readings going down, not one reading below the
+        # last: a garbled low reading must not hide a stall.
+        before = state.level
+        value = self.read_outstanding(motor)
+        if state.level < before or value == 0:
+            feed.progress = now
+        if value == 0 and feed.rest == 0:
+            feed.zeros += 1
+            if feed.zeros < self.motion.idle_reads:
+                return False
+            state.at_rest()
+            return True
+        feed.zeros = 0
+        stuck = now - feed.progress
+        if not value or stuck <= self.motion.stall_time:
+            return False
+        self.journal.record("event", what="stall", motor=motor, outstanding=value, stuck=stuck)
+        if on_stall == "raise":
+            raise StallError(motor, abs(value), stuck)
+        self.stop(motor, stalled=True)
+        feed.rest = 0
+        feed.stalled = True
+        return True
 
     def move_by(
         self, motor: str, steps: int, timeout: float | None = None, on_stall: str = "raise"

@@ -31,7 +31,7 @@ __all__ = [
 
 
 class RhinoError(KinframeError):
-    """Root of every error of the :mod:`hardware` package."""
+    """Root of every error of the :mod:`kinframe_hardware` package."""
 
 
 class RhinoProtocolError(RhinoError):
@@ -41,8 +41,9 @@ class RhinoProtocolError(RhinoError):
 class ReplyError(RhinoProtocolError):
     """One reply byte is not a valid answer to the command that was sent.
 
-    Raised by the reply decoders; :class:`~hardware.link.RhinoLink` catches it, retries, and
-    reports the last problem in a :class:`RhinoLinkError` when the retries run out.
+    Raised by the reply decoders; :class:`~kinframe_hardware.link.RhinoLink` catches it,
+    retries, and reports the last problem in a :class:`RhinoLinkError` when the retries run
+    out.
     """
 
     def __init__(self, problem: str):

@@ -23,8 +23,8 @@ readings that never agree.
 
 The gripper (A) has only one useful edge: close it to a stall, open it a fixed number of
 counts (the calibration's gripper offset), and zero there. A switch never found, or a motor
-stalling both ways, raises :class:`~hardware.exceptions.HomingError`; the caller (a
-:class:`~hardware.arm.RhinoArm` session) then stops every motor.
+stalling both ways, raises :class:`~kinframe_hardware.exceptions.HomingError`; the caller (a
+:class:`~kinframe_hardware.arm.RhinoArm` session) then stops every motor.
 """
 
 from __future__ import annotations
@@ -33,10 +33,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
-from hardware.calibration import Calibration
-from hardware.controller import MarkIIIController
-from hardware.exceptions import HomingError, RhinoError
-from hardware.journal import Journal
+from .calibration import Calibration, JointCalibration
+from .controller import MarkIIIController
+from .exceptions import HomingError, RhinoError
+from .journal import Journal
 
 __all__ = ["DEFAULT_SEARCH_WINDOWS", "AxisHoming", "HomingReport", "HomingSettings", "home_arm"]
 
@@ -166,166 +166,177 @@ def home_arm(
     results = []
     before = len(controller.disturbances)
     for motor in settings.order:
-        joint = calibration.joint(motor).joint
-        result = _home_axis(controller, motor, joint, settings, before)
-        journal.record(
-            "home",
-            motor=motor,
-            joint=joint,
-            low=result.low,
-            high=result.high,
-            zero=result.zero,
-            reversed=result.reversed,
-        )
-        results.append(result)
+        axis = _Axis(controller, motor, calibration.joint(motor).joint, settings, before)
+        results.append(_record(journal, _home_axis(axis)))
     if settings.gripper:
         gripper = calibration.joint("gripper")
-        result = _home_gripper(controller, gripper.motor, gripper, settings, before)
-        journal.record(
-            "home",
-            motor=gripper.motor,
-            joint="gripper",
-            low=result.low,
-            high=result.high,
-            zero=result.zero,
-            reversed=False,
-        )
-        results.append(result)
+        axis = _Axis(controller, gripper.motor, "gripper", settings, before)
+        results.append(_record(journal, _home_gripper(axis, gripper)))
     return HomingReport(tuple(results))
 
 
-def _step(controller: MarkIIIController, motor: str, target: int) -> bool:
-    """Move to a host count; True if it got there, False if it stalled (and was stopped)."""
-    result = controller.run({motor: target}, on_stall="stop")
-    return motor not in result.stalled
-
-
-def _closed(
-    controller: MarkIIIController, motor: str, joint: str, settings: HomingSettings
-) -> bool:
-    """The switch state, believed once ``confirm_reads`` readings in a row agree."""
-    readings: list[bool] = []
-    while len(readings) < settings.max_reads:
-        readings.append(controller.switch_closed(motor))
-        last = readings[-settings.confirm_reads :]
-        if len(last) == settings.confirm_reads and len(set(last)) == 1:
-            return last[0]
-    shown = "".join("c" if r else "o" for r in readings)
-    raise HomingError(
-        motor,
-        joint,
-        f"the home switch never read the same {settings.confirm_reads} times in a row in "
-        f"{settings.max_reads} readings at count {controller.position(motor)} ({shown}: c "
-        f"closed, o open); check the cable (a noisy link) and the switch",
+def _record(journal: Journal, result: AxisHoming) -> AxisHoming:
+    journal.record(
+        "home",
+        motor=result.motor,
+        joint=result.joint,
+        low=result.low,
+        high=result.high,
+        zero=result.zero,
+        reversed=result.reversed,
     )
+    return result
 
 
-def _undisturbed(controller: MarkIIIController, motor: str, joint: str, before: int) -> None:
-    """Refuse to zero on a controller that may have done what the host did not ask."""
-    seen = controller.disturbances
-    if len(seen) > before:
-        raise HomingError(
-            motor,
-            joint,
-            f"the controller was disturbed while homing ({seen[before]}); the zero would not "
-            f"be trustworthy: home again",
+class _Axis:
+    """One motor being homed: its moves and switch readings, and the errors that name it.
+
+    Args:
+        controller: the driver.
+        motor: the motor letter.
+        joint: its joint's name (for messages).
+        settings: the homing parameters.
+        before: how many disturbances the controller had seen when homing began.
+    """
+
+    def __init__(
+        self,
+        controller: MarkIIIController,
+        motor: str,
+        joint: str,
+        settings: HomingSettings,
+        before: int,
+    ) -> None:
+        self.controller = controller
+        self.motor = motor
+        self.joint = joint
+        self.settings = settings
+        self.before = before
+
+    @property
+    def position(self) -> int:
+        return self.controller.position(self.motor)
+
+    def step(self, target: int) -> bool:
+        """Move to a host count; True if it got there, False if it stalled (and was stopped)."""
+        result = self.controller.run({self.motor: target}, on_stall="stop")
+        return self.motor not in result.stalled
+
+    def closed(self) -> bool:
+        """The switch state, believed once ``confirm_reads`` readings in a row agree."""
+        confirm, most = self.settings.confirm_reads, self.settings.max_reads
+        readings: list[bool] = []
+        while len(readings) < most:
+            readings.append(self.controller.switch_closed(self.motor))
+            last = readings[-confirm:]
+            if len(last) == confirm and len(set(last)) == 1:
+                return last[0]
+        shown = "".join("c" if r else "o" for r in readings)
+        raise self.fail(
+            f"the home switch never read the same {confirm} times in a row in {most} readings "
+            f"at count {self.position} ({shown}: c closed, o open); check the cable (a noisy "
+            f"link) and the switch"
         )
 
+    def fail(self, problem: str) -> HomingError:
+        return HomingError(self.motor, self.joint, problem)
 
-def _home_axis(
-    controller: MarkIIIController,
-    motor: str,
-    joint: str,
-    settings: HomingSettings,
-    before: int,
-) -> AxisHoming:
-    start = controller.position(motor)
-    window = settings.search_window[motor]
-    found = _closed(controller, motor, joint, settings)
-    reversed_ = False
+    def set_zero(self) -> None:
+        """Zero the motor here, unless the controller may have done what the host did not ask."""
+        seen = self.controller.disturbances
+        if len(seen) > self.before:
+            raise self.fail(
+                f"the controller was disturbed while homing ({seen[self.before]}); the zero "
+                f"would not be trustworthy: home again"
+            )
+        self.controller.set_zero(self.motor)
+
+
+def _home_axis(axis: _Axis) -> AxisHoming:
+    settings = axis.settings
+    start = axis.position
+    reversed_ = _search(axis, start)
+    low, high = _band(axis, start)
+    band = f"{low - start}..{high - start} counts from the start"
+    width = high - low + 1
+    if not settings.min_band <= width <= settings.max_band:
+        raise axis.fail(
+            f"the switch band ({band}) is {width} counts wide, outside the plausible "
+            f"{settings.min_band}..{settings.max_band}: a misreading, or a switch out of "
+            f"adjustment; check the cable and the switch"
+        )
+    zero = (low + high) // 2
+    if not axis.step(zero):
+        raise axis.fail("the motor stalls moving to the middle of the band")
+    if not axis.closed():
+        raise axis.fail(f"the home switch reads open at the middle of its band ({band})")
+    axis.set_zero()
+    return AxisHoming(axis.motor, axis.joint, low - start, high - start, zero - start, reversed_)
+
+
+def _search(axis: _Axis, start: int) -> bool:
+    """Step out from ``start`` until the switch closes, the first direction first; True when an
+    end stop turned the search round."""
+    settings = axis.settings
+    window = settings.search_window[axis.motor]
+    found = axis.closed()
     stalls = 0
-    direction = settings.first_direction
     for direction in (settings.first_direction, -settings.first_direction):
         if found:
             break
         # The span between here and the start has been seen open already: go straight back.
-        if controller.position(motor) != start and not _step(controller, motor, start):
-            raise HomingError(motor, joint, "the motor stalls on its way back to the start")
-        limit = start + direction * window
-        while not found and controller.position(motor) != limit:
-            here = controller.position(motor)
-            target = here + direction * settings.coarse_step
-            target = min(target, limit) if direction > 0 else max(target, limit)
-            if not _step(controller, motor, target):
-                stalls += 1
-                reversed_ = True
-                found = _closed(controller, motor, joint, settings)
-                break  # an end stop: search the other way
-            found = _closed(controller, motor, joint, settings)
-    if not found:
-        if stalls == 2:
-            raise HomingError(
-                motor,
-                joint,
-                "the motor stalls in both directions before the home switch closes (a stuck "
-                "motor, or end stops inside the search window); check the joint moves freely",
-            )
-        raise HomingError(
-            motor,
-            joint,
-            f"the home switch never closed within ±{window} counts of the start (searched in "
-            f"{settings.coarse_step}-count steps both ways); check the switch and its wiring, "
-            f"or move the joint near home and widen the search window",
+        if axis.position != start and not axis.step(start):
+            raise axis.fail("the motor stalls on its way back to the start")
+        found, stalled = _sweep(axis, start + direction * window, direction)
+        stalls += stalled
+    if found:
+        return stalls > 0
+    if stalls == 2:
+        raise axis.fail(
+            "the motor stalls in both directions before the home switch closes (a stuck "
+            "motor, or end stops inside the search window); check the joint moves freely"
         )
-    inside = controller.position(motor)
-    high, high_stalled = _edge(controller, motor, joint, inside, +1, settings)
-    if not _step(controller, motor, inside):
-        raise HomingError(motor, joint, "the motor stalls inside the switch band")
-    low, low_stalled = _edge(controller, motor, joint, inside, -1, settings)
+    raise axis.fail(
+        f"the home switch never closed within ±{window} counts of the start (searched in "
+        f"{settings.coarse_step}-count steps both ways); check the switch and its wiring, or "
+        f"move the joint near home and widen the search window"
+    )
+
+
+def _sweep(axis: _Axis, limit: int, direction: int) -> tuple[bool, bool]:
+    """Coarse steps toward ``limit`` until the switch closes: (closed, an end stop was met)."""
+    while axis.position != limit:
+        target = axis.position + direction * axis.settings.coarse_step
+        target = min(target, limit) if direction > 0 else max(target, limit)
+        if not axis.step(target):
+            return axis.closed(), True  # an end stop: the caller searches the other way
+        if axis.closed():
+            return True, False
+    return False, False
+
+
+def _band(axis: _Axis, start: int) -> tuple[int, int]:
+    """Both edges of the closed band around the current position (inside it)."""
+    inside = axis.position
+    high, high_stalled = _edge(axis, inside, +1)
+    if not axis.step(inside):
+        raise axis.fail("the motor stalls inside the switch band")
+    low, low_stalled = _edge(axis, inside, -1)
     band = f"{low - start}..{high - start} counts from the start"
     if high_stalled and low_stalled:
-        raise HomingError(
-            motor,
-            joint,
-            f"the motor stalls in both directions inside the switch band ({band}); check "
-            f"the joint moves freely",
+        raise axis.fail(
+            f"the motor stalls in both directions inside the switch band ({band}); check the "
+            f"joint moves freely"
         )
     if high_stalled or low_stalled:
-        raise HomingError(
-            motor,
-            joint,
-            f"the switch band ({band}) ends at an end stop, so its middle is unknown; check "
-            f"the switch and the end stop",
+        raise axis.fail(
+            f"the switch band ({band}) ends at an end stop, so its middle is unknown; check the "
+            f"switch and the end stop"
         )
-    width = high - low + 1
-    if not settings.min_band <= width <= settings.max_band:
-        raise HomingError(
-            motor,
-            joint,
-            f"the switch band ({band}) is {width} counts wide, outside the plausible "
-            f"{settings.min_band}..{settings.max_band}: a misreading, or a switch out of "
-            f"adjustment; check the cable and the switch",
-        )
-    zero = (low + high) // 2
-    if not _step(controller, motor, zero):
-        raise HomingError(motor, joint, "the motor stalls moving to the middle of the band")
-    if not _closed(controller, motor, joint, settings):
-        raise HomingError(
-            motor, joint, f"the home switch reads open at the middle of its band ({band})"
-        )
-    _undisturbed(controller, motor, joint, before)
-    controller.set_zero(motor)
-    return AxisHoming(motor, joint, low - start, high - start, zero - start, reversed_)
+    return low, high
 
 
-def _edge(
-    controller: MarkIIIController,
-    motor: str,
-    joint: str,
-    inside: int,
-    direction: int,
-    settings: HomingSettings,
-) -> tuple[int, bool]:
+def _edge(axis: _Axis, inside: int, direction: int) -> tuple[int, bool]:
     """The last closed position from ``inside`` going ``direction``, and whether an end stop
     (a stall) ended the band there rather than the switch opening.
 
@@ -333,6 +344,7 @@ def _edge(
     motor steps back across the edge until the switch closes again (within
     ``edge_hysteresis`` counts) and approaches it once more.
     """
+    settings = axis.settings
     step = direction * settings.edge_step
     found: int | None = None
     closed_at = inside
@@ -340,69 +352,56 @@ def _edge(
         last_closed = closed_at
         while True:
             if abs(last_closed - inside) > settings.max_band:
-                raise HomingError(
-                    motor,
-                    joint,
+                raise axis.fail(
                     f"the home switch stays closed over more than {settings.max_band} counts "
-                    f"(stuck closed?); check the switch",
+                    f"(stuck closed?); check the switch"
                 )
-            if not _step(controller, motor, last_closed + step):
-                return controller.position(motor), True  # the band ends at an end stop
-            if not _closed(controller, motor, joint, settings):
+            if not axis.step(last_closed + step):
+                return axis.position, True  # the band ends at an end stop
+            if not axis.closed():
                 break
             last_closed += step
         if found == last_closed:
             return last_closed, False
         found = last_closed
-        # Step back across the edge until the switch closes again.
-        closed_at = last_closed + step
-        for _ in range(settings.edge_hysteresis + 1):
-            closed_at -= step
-            if not _step(controller, motor, closed_at):
-                raise HomingError(
-                    motor, joint, f"the motor stalls stepping back across the edge at {found}"
-                )
-            if _closed(controller, motor, joint, settings):
-                break
-        else:
-            raise HomingError(
-                motor,
-                joint,
-                f"the home switch does not close again within {settings.edge_hysteresis + 1} "
-                f"counts of its edge when stepping back across it; check the switch",
-            )
-    raise HomingError(
-        motor,
-        joint,
+        closed_at = _step_back(axis, last_closed, step)
+    raise axis.fail(
         f"the edge of the switch band is not found at the same count twice in a row in "
         f"{settings.edge_attempts} approaches (a bouncing switch or a noisy link); check the "
-        f"switch and the cable",
+        f"switch and the cable"
     )
 
 
-def _home_gripper(
-    controller: MarkIIIController,
-    motor: str,
-    gripper,
-    settings: HomingSettings,
-    before: int,
-) -> AxisHoming:
-    start = controller.position(motor)
+def _step_back(axis: _Axis, edge: int, step: int) -> int:
+    """Step back across the edge at ``edge`` until the switch closes again; where it did."""
+    hysteresis = axis.settings.edge_hysteresis
+    closed_at = edge + step
+    for _ in range(hysteresis + 1):
+        closed_at -= step
+        if not axis.step(closed_at):
+            raise axis.fail(f"the motor stalls stepping back across the edge at {edge}")
+        if axis.closed():
+            return closed_at
+    raise axis.fail(
+        f"the home switch does not close again within {hysteresis + 1} counts of its edge when "
+        f"stepping back across it; check the switch"
+    )
+
+
+def _home_gripper(axis: _Axis, gripper: JointCalibration) -> AxisHoming:
+    settings = axis.settings
+    start = axis.position
     close = -gripper.sign  # counts towards a smaller opening
-    result = controller.run({motor: start + close * settings.gripper_close_travel}, on_stall="stop")
-    if motor not in result.stalled:
-        raise HomingError(
-            motor,
-            "gripper",
+    if axis.step(start + close * settings.gripper_close_travel):
+        raise axis.fail(
             f"the gripper closed {settings.gripper_close_travel} counts without stalling "
-            f"(is motor {motor} connected, or the jaws blocked open?)",
+            f"(is motor {axis.motor} connected, or the jaws blocked open?)"
         )
-    closed = controller.position(motor)
+    closed = axis.position
     # The home opening: the calibration's offset (the opening at count 0) in counts.
     open_counts = round(abs(gripper.offset) * gripper.counts_per_unit)
     zero = closed - close * open_counts
-    if not _step(controller, motor, zero):
-        raise HomingError(motor, "gripper", "the gripper stalls while opening to its home")
-    _undisturbed(controller, motor, "gripper", before)
-    controller.set_zero(motor)
-    return AxisHoming(motor, "gripper", closed - start, closed - start, zero - start, False)
+    if not axis.step(zero):
+        raise axis.fail("the gripper stalls while opening to its home")
+    axis.set_zero()
+    return AxisHoming(axis.motor, "gripper", closed - start, closed - start, zero - start, False)

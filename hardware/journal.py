@@ -44,7 +44,8 @@ from typing import IO, Any
 
 import numpy as np
 
-from hardware.exceptions import JournalError
+from .calibration import MAX_COUNTS
+from .exceptions import JournalError, RhinoError
 
 __all__ = [
     "DEFAULT_JOURNAL",
@@ -52,6 +53,7 @@ __all__ = [
     "JournalRecord",
     "read_journal",
     "replay_counts",
+    "resume_counts",
     "sent_commands",
     "session_ids",
     "state_trajectory",
@@ -167,7 +169,7 @@ class JournalRecord:
         t: wall-clock time [s since the epoch].
         seq: position in its session (1, 2, ...).
         session: the session identifier.
-        kind: the record kind (see :mod:`hardware.journal`).
+        kind: the record kind (see :mod:`kinframe_hardware.journal`).
         data: the other fields.
     """
 
@@ -244,7 +246,7 @@ def replay_counts(records: Iterable[JournalRecord]) -> dict[str, int]:
     own estimate whenever the motors were idle, so a test or a user can check a journal
     for consistency.
     """
-    from hardware.protocol import Command, parse_command
+    from .protocol import Command, parse_command
 
     counts: dict[str, int] = {}
     records = list(records)
@@ -300,3 +302,40 @@ def state_trajectory(
     t = np.array([r.t for r in states], dtype=float)
     Q = np.array([r.data["q"] for r in states], dtype=float)
     return t - t[0], Q
+
+
+def resume_counts(path: Path, port: str) -> dict[str, int]:
+    """The motor counts a session on ``port`` continues from: the last ones of the journal at
+    ``path``, whose last session must have closed cleanly after homing, on the same port.
+
+    Raises:
+        RhinoError: no journal, its last session did not close cleanly after homing, drove
+            another port, or left counts that are not whole counts within ±MAX_COUNTS.
+    """
+    if not path.exists():
+        raise RhinoError(f"cannot resume: no journal at {path}; home the arm instead")
+    closes = [r for r in read_journal(path) if r.kind in ("close", "open")]
+    last = closes[-1] if closes else None
+    if last is None or last.kind != "close" or not last.get("clean") or not last.get("homed"):
+        raise RhinoError(
+            f"cannot resume from {path}: its last session did not close cleanly after homing "
+            f"(the host cannot know where the arm is); home the arm instead"
+        )
+    # One journal can hold sessions on several ports (the CLI's default journal takes the
+    # emulator's too): counts from another controller say nothing about this arm.
+    opened = [r for r in closes if r.kind == "open" and r.session == last.session]
+    if opened and opened[-1].get("port") != port:
+        raise RhinoError(
+            f"cannot resume from {path}: its last session drove {opened[-1].get('port')}, "
+            f"not {port}; home the arm instead"
+        )
+    counts = last["counts"]
+    if not isinstance(counts, Mapping) or not all(
+        isinstance(c, int) and not isinstance(c, bool) and abs(c) <= MAX_COUNTS
+        for c in counts.values()
+    ):
+        raise RhinoError(
+            f"cannot resume from {path}: its last counts {counts!r} are not whole counts "
+            f"within ±{MAX_COUNTS}; home the arm instead"
+        )
+    return {m: int(c) for m, c in counts.items()}

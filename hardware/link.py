@@ -3,15 +3,16 @@
 Any pyserial URL works: a device (``/dev/ttyUSB0``, ``COM3``), a pseudo-terminal path (the
 emulator), ``socket://host:port`` or ``rfc2217://host:port`` (a serial-to-network adapter).
 Every read has a timeout; a missing or invalid reply is retried a bounded number of times and
-then raises :class:`~hardware.exceptions.RhinoLinkError` naming the port, the command and what
-came back. pyserial's own exceptions never escape.
+then raises :class:`~kinframe_hardware.exceptions.RhinoLinkError` naming the port, the command
+and what came back. pyserial's own exceptions never escape.
 
 A local port is opened exclusively: an ``flock`` (pyserial's ``exclusive=True``) that every
 kinframe session takes, and ``TIOCEXCL``, which makes the kernel refuse any other open of the
 device to unprivileged programs. A second session on the same controller would reset it (``Q``)
-under the first; it is refused instead with :class:`~hardware.exceptions.PortInUseError` naming
-the holder, found from a small record (pid, command, start time) that each session leaves in
-the runtime folder, or on Linux from ``/proc/locks``.
+under the first; it is refused instead with
+:class:`~kinframe_hardware.exceptions.PortInUseError` naming the holder, found from a small
+record (pid, command, start time) that each session leaves in the runtime folder, or on Linux
+from ``/proc/locks``.
 
 Bytes nobody asked for (waiting before a query when no earlier reply was late) mean that
 something else spoke to the controller or the controller reset: the link lists them in
@@ -30,11 +31,11 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar
 
-from hardware.exceptions import PortInUseError, ReplyError, RhinoLinkError
-from hardware.journal import Journal
-from hardware.protocol import CR, RESET, printable
+from .exceptions import PortInUseError, ReplyError, RhinoLinkError
+from .journal import Journal
+from .protocol import CR, RESET, printable
 
 __all__ = ["LinkSettings", "RhinoLink", "find_holder"]
 
@@ -75,7 +76,7 @@ class LinkSettings:
     reset_settle: float = 0.1
 
     def __post_init__(self) -> None:
-        from hardware.exceptions import RhinoError
+        from .exceptions import RhinoError
 
         if self.baudrate <= 0:
             raise RhinoError(f"baud rate must be positive, got {self.baudrate}")
@@ -212,9 +213,9 @@ def find_holder(port: str) -> tuple[int | None, str]:
         return None, ""
     try:
         record = json.loads(_record_path(device).read_text(encoding="utf-8"))
-        pid = int(record["pid"])
-        if _alive(pid):
-            return pid, f"{record['command']}, since {record['since']}"
+        recorded = int(record["pid"])
+        if _alive(recorded):
+            return recorded, f"{record['command']}, since {record['since']}"
     except (OSError, ValueError, KeyError, TypeError):
         pass
     pid = _flock_holder(port)
@@ -259,7 +260,7 @@ class RhinoLink:
         self.port = str(port)
         self.settings = settings or LinkSettings()
         self.journal = journal or Journal(None)
-        self._serial = None
+        self._serial: Any = None  # a serial.Serial while open (pyserial: the optional extra)
         #: Why the controller may have been disturbed (unexpected bytes), oldest first.
         self.disturbances: list[str] = []
         # Late or reset bytes are expected after a timeout or our own Q, until a clean reply.
@@ -401,7 +402,7 @@ class RhinoLink:
         Args:
             command: the command with its CR.
             decode: turns the reply byte into a value; raises
-                :class:`~hardware.exceptions.ReplyError` for a byte that cannot be a reply.
+                :class:`~kinframe_hardware.exceptions.ReplyError` for a byte that cannot be a reply.
 
         Raises:
             RhinoLinkError: no valid reply after ``1 + retries`` attempts (the message names

@@ -22,7 +22,7 @@ import re
 from dataclasses import dataclass
 from typing import Literal
 
-from hardware.exceptions import ReplyError, RhinoProtocolError
+from .exceptions import ReplyError, RhinoProtocolError
 
 __all__ = [
     "ARM_MOTORS",

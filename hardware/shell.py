@@ -15,11 +15,12 @@ from typing import IO
 
 import numpy as np
 
-from hardware.arm import GRIP_ACTIONS, REFUSALS, ArmState, RhinoArm
-from hardware.calibration import JOINTS
-from hardware.exceptions import RhinoError
-from kinframe.cli._format import fmt_matrix, fmt_vector, parse_numbers
+from kinframe.cli.format import fmt_matrix, fmt_vector, parse_numbers
 from kinframe.exceptions import ConfigurationError
+
+from .arm import GRIP_ACTIONS, REFUSALS, ArmState, RhinoArm
+from .calibration import JOINTS
+from .exceptions import RhinoError
 
 __all__ = ["HELP", "RhinoShell", "ShellError"]
 
@@ -44,11 +45,11 @@ class ShellError(RhinoError):
 
 
 #: Errors after which the session goes on: nothing was sent.
-REFUSED = (ShellError, *REFUSALS)
+REFUSED: tuple[type[Exception], ...] = (ShellError, *REFUSALS)
 
 
 class RhinoShell:
-    """Runs session commands against an open :class:`~hardware.arm.RhinoArm`.
+    """Runs session commands against an open :class:`~kinframe_hardware.arm.RhinoArm`.
 
     Args:
         arm: the open session.
@@ -128,7 +129,7 @@ class RhinoShell:
 
     def _numbers(self, args: list[str], what: str, low: int, high: int) -> list[float]:
         try:
-            values = parse_numbers(args, what) or []
+            values = parse_numbers(args, what)
         except ConfigurationError as exc:  # the parser's only error: a mistyped number
             raise ShellError(str(exc)) from None
         if not low <= len(values) <= high:
@@ -200,7 +201,7 @@ class RhinoShell:
         roll = rest[0] if rest else 0.0
         if self.degrees:
             pitch, roll = math.radians(pitch), math.radians(roll)
-        self._report(self.arm.move_to(x, y, z, pitch, roll))
+        self._report(self.arm.move_to([x, y, z], pitch, roll))
 
     def _grip(self, args: list[str]) -> None:
         if len(args) != 1 or args[0] not in GRIP_ACTIONS:

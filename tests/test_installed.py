@@ -66,7 +66,8 @@ def _repository_files() -> list[str]:
 
 
 def _dependency_paths() -> list[str]:
-    """This interpreter's import folders that hold dependencies but no kinframe or hardware.
+    """This interpreter's import folders that hold dependencies but no kinframe or
+    kinframe_hardware.
 
     Listed in the new environment's ``.pth`` as plain paths, so that no ``.pth`` of this
     environment runs there: an editable kinframe installs an import hook from one, and that
@@ -77,7 +78,7 @@ def _dependency_paths() -> list[str]:
         folder = Path(entry or os.curdir).resolve()
         if not folder.is_dir() or folder == ROOT:
             continue
-        if (folder / "kinframe").exists() or (folder / "hardware").exists():
+        if (folder / "kinframe").exists() or (folder / "kinframe_hardware").exists():
             continue
         paths.append(str(folder))
     return list(dict.fromkeys(paths))
@@ -128,7 +129,9 @@ def installed(tmp_path_factory) -> Install:
 
     # The setup reproduces the user's: away from the checkout everything comes from the
     # install, and a child with the checkout first on sys.path cannot import kinframe._native.
-    probe = "import kinframe, kinframe._native, hardware, pinocchio; print(kinframe.__file__)"
+    probe = (
+        "import kinframe, kinframe._native, kinframe_hardware, pinocchio; print(kinframe.__file__)"
+    )
     elsewhere = install.python(probe, cwd=base)
     assert elsewhere.returncode == 0, elsewhere.stderr
     assert Path(elsewhere.stdout.strip()).is_relative_to(venv)
@@ -186,6 +189,12 @@ def test_rhino_status_on_the_emulator_after_a_plain_install(installed, tmp_path,
     assert "counts: F=0 E=0 D=0 C=0 B=0 A=0  (NOT homed: from power-up)" in result.stdout
 
 
+def test_a_plain_install_has_no_top_level_hardware_package(installed, tmp_path):
+    # hardware/ installs as kinframe_hardware: `hardware` is a name many projects use.
+    result = installed.python("import hardware", cwd=tmp_path)
+    assert "No module named 'hardware'" in result.stderr
+
+
 def test_the_quick_start_command_after_a_plain_install(installed):
     # README: `pip install . && kinframe ik planar_2r --target 1.2 0.8 --all`, from the checkout.
     result = subprocess.run(
@@ -217,11 +226,12 @@ def test_worker_processes_after_a_plain_install(installed):
     assert "20,000 samples" in result.stdout
 
 
-@pytest.mark.parametrize("module", ["kinframe.viz.server", "hardware.emulator"])
+@pytest.mark.parametrize("module", ["kinframe.viz.server", "kinframe_hardware.emulator"])
 def test_subprocesses_import_this_kinframe_whatever_their_folder(tmp_path, module):
-    # A folder whose kinframe and hardware packages break on import, like a checkout without
-    # its compiled module: the launched module must still come from where this process got it.
-    for package in ("kinframe", "hardware"):
+    # A folder whose kinframe and kinframe_hardware packages break on import, like a checkout
+    # without its compiled module: the launched module must still come from where this process
+    # got it.
+    for package in ("kinframe", "kinframe_hardware"):
         (tmp_path / package).mkdir()
         (tmp_path / package / "__init__.py").write_text("raise ImportError('shadowed')\n")
     command = python_module_command(module, "--help")

@@ -1,7 +1,8 @@
-"""``python -m hardware.emulator [--link PATH] [--log PATH] [--state PATH] [options] [faults]``."""
+"""``python -m kinframe_hardware.emulator [--link PATH] [--log PATH] [--state PATH] [options]
+[faults]``."""
 
 import sys
 
-from hardware.emulator.options import main
+from .options import main
 
 sys.exit(main())

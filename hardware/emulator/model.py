@@ -15,7 +15,7 @@ The model behaves as PROTOCOL.md documents the real controller:
 The "true" motor positions are the emulator's own, in an internal count frame the driver never
 sees: each landmark is a seeded random count, and each axis starts a seeded random offset away
 from it, so homing is really needed. This module does no I/O (see
-:mod:`hardware.emulator.server`); it needs no kinematics (no model, no calibration): the
+:mod:`kinframe_hardware.emulator.server`); it needs no kinematics (no model, no calibration): the
 emulated arm knows only counts.
 """
 
@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from hardware.protocol import (
+from ..protocol import (
     MOTORS,
     SWITCH_BITS,
     Command,
@@ -180,29 +180,31 @@ class FaultSettings:
                 )
 
 
+@dataclass(eq=False)
 class _Motor:
-    """One emulated motor (mutable)."""
+    """One emulated motor (mutable).
 
-    def __init__(
-        self,
-        letter: str,
-        landmark: int,
-        spec: AxisSpec,
-        start: int,
-        rate: float,
-        stalled: bool,
-        dead_switch: bool,
-    ) -> None:
-        self.letter = letter
-        self.landmark = landmark
-        self.spec = spec
-        self.position = landmark + start
-        self.remaining = 0
-        self.rate = rate
-        self.phase = 0.0
-        self.stalled = stalled
-        self.dead_switch = dead_switch
-        self.blocked = False
+    Attributes:
+        spec: its switch band and end stops.
+        landmark: the true count of its home switch's middle.
+        position: its true count.
+        rate: its speed [steps/s].
+        stalled: a fault: it never moves.
+        dead_switch: a fault: its switch never closes.
+        remaining: steps of the commanded moves not done yet (the error register).
+        phase: the fraction of a step done since the last whole one.
+        blocked: pushing against an end stop.
+    """
+
+    spec: AxisSpec
+    landmark: int
+    position: int
+    rate: float
+    stalled: bool = False
+    dead_switch: bool = False
+    remaining: int = 0
+    phase: float = 0.0
+    blocked: bool = False
 
     def advance(self, dt: float) -> None:
         if self.remaining == 0 or self.stalled:
@@ -274,11 +276,10 @@ class ControllerModel:
             start = rng.randint(spec.start_low, spec.start_high)
             start = self.settings.starts.get(letter, start)
             self.motors[letter] = _Motor(
-                letter,
-                landmark,
                 spec,
-                start,
-                self.settings.rate,
+                landmark,
+                position=landmark + start,
+                rate=self.settings.rate,
                 stalled=letter in self.faults.stall,
                 dead_switch=letter in self.faults.dead_switch,
             )
@@ -328,17 +329,21 @@ class ControllerModel:
 
     def _execute(self, command: Command, entry: dict[str, Any]) -> int | bytes | None:
         """Act on a command: a query's reply byte (faults apply), raw bytes, or nothing."""
+        letter = command.motor  # parse_command sets it for a move, a query and an inquiry
         if command.kind == "move":
-            motor = self.motors[command.motor]
+            assert letter is not None and command.steps is not None
+            motor = self.motors[letter]
             motor.remaining += command.steps
-            entry.update(motor=command.motor, steps=command.steps)
+            entry.update(motor=letter, steps=command.steps)
             return None
         if command.kind == "query":
-            motor = self.motors[command.motor]
-            entry.update(motor=command.motor, remaining=motor.remaining)
+            assert letter is not None
+            motor = self.motors[letter]
+            entry.update(motor=letter, remaining=motor.remaining)
             return encode_outstanding(motor.remaining, self.settings.protocol)
         if command.kind == "switches":
-            bank = command.motor
+            assert letter is not None
+            bank = letter
             closed = {m: self.motors[m].switch_closed for m in SWITCH_BITS[bank]}
             entry.update(bank=bank, closed="".join(m for m, c in closed.items() if c))
             return encode_switches(bank, closed)

@@ -1,4 +1,4 @@
-"""Command-line options of the emulator, shared by ``python -m hardware.emulator`` and
+"""Command-line options of the emulator, shared by ``python -m kinframe_hardware.emulator`` and
 ``kinframe rhino emulate``."""
 
 from __future__ import annotations
@@ -6,8 +6,8 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 
-from hardware.emulator.model import REPLY_KINDS, EmulatorSettings, FaultSettings
-from hardware.protocol import MOTORS, ProtocolSettings
+from ..protocol import MOTORS, ProtocolSettings
+from .model import REPLY_KINDS, EmulatorSettings, FaultSettings
 
 __all__ = ["add_emulator_arguments", "main", "settings_from_args"]
 
@@ -180,9 +180,9 @@ def settings_from_args(args: argparse.Namespace) -> tuple[EmulatorSettings, Faul
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``python -m hardware.emulator``."""
+    """Entry point of ``python -m kinframe_hardware.emulator``."""
     parser = argparse.ArgumentParser(
-        prog="python -m hardware.emulator",
+        prog="python -m kinframe_hardware.emulator",
         description="Emulated Rhino XR + Mark III controller on a pseudo-terminal. Prints the "
         "pty path (the serial port to open) on the first line.",
     )
@@ -192,12 +192,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         settings, faults = settings_from_args(args)
     except ValueError as exc:
         parser.error(str(exc))
-    from hardware.emulator.server import serve
-    from hardware.exceptions import EmulatorError
+    from ..exceptions import EmulatorError
+    from .server import ServeOptions, serve
 
+    files = ServeOptions(link=args.link, log=args.log, state=args.state, parent=args.parent)
     try:
-        return serve(
-            settings, faults, link=args.link, log=args.log, state=args.state, parent=args.parent
-        )
+        return serve(settings, faults, files)
     except EmulatorError as exc:
         parser.exit(2, f"{parser.prog}: error: {exc}\n")

@@ -12,14 +12,15 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from hardware.exceptions import EmulatorError
 from kinframe._launch import python_module_command
+
+from ..exceptions import EmulatorError
 
 __all__ = ["EmulatorProcess"]
 
 
 class EmulatorProcess:
-    """``python -m hardware.emulator`` in a child process, on a fresh pseudo-terminal.
+    """``python -m kinframe_hardware.emulator`` in a child process, on a fresh pseudo-terminal.
 
     Use as a context manager; :attr:`port` is the pty path to open. The log and state files go
     to ``workdir`` (a temporary folder by default, removed on :meth:`stop`).
@@ -52,9 +53,9 @@ class EmulatorProcess:
     def start(self) -> EmulatorProcess:
         """Launch the emulator and wait for its pty path."""
         # Not `python -m`: the current folder (a source checkout, say) must not shadow the
-        # installed hardware and kinframe packages.
+        # installed kinframe_hardware and kinframe packages.
         command = python_module_command(
-            "hardware.emulator",
+            "kinframe_hardware.emulator",
             "--log",
             str(self.log_path),
             "--state",
@@ -63,7 +64,7 @@ class EmulatorProcess:
             str(os.getpid()),
             *self.args,
         )
-        self._proc = subprocess.Popen(
+        self._proc = proc = subprocess.Popen(
             command,
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
@@ -73,19 +74,21 @@ class EmulatorProcess:
             # exits with its parent (--parent).
             start_new_session=True,
         )
+        stdout, stderr = proc.stdout, proc.stderr
+        assert stdout is not None and stderr is not None  # both are PIPE
         deadline = time.monotonic() + self.startup_timeout
         line = b""
         while not line.endswith(b"\n"):
             left = deadline - time.monotonic()
-            ready, _, _ = select.select([self._proc.stdout], [], [], max(0.0, left))
+            ready, _, _ = select.select([stdout], [], [], max(0.0, left))
             if not ready:
                 self.stop()
                 raise EmulatorError(
                     f"the emulator printed no pty path within {self.startup_timeout:g} s"
                 )
-            chunk = os.read(self._proc.stdout.fileno(), 1)
+            chunk = os.read(stdout.fileno(), 1)
             if not chunk:
-                err = self._proc.stderr.read().decode(errors="replace").strip().splitlines()
+                err = stderr.read().decode(errors="replace").strip().splitlines()
                 self.stop()
                 raise EmulatorError(
                     "the emulator exited at start: " + (err[-1] if err else "no message")

@@ -2,8 +2,8 @@
 
 :func:`serve` opens a pty (raw mode: no echo, no CR/LF translation), writes the slave's path
 (the "serial port" a driver opens) as the first line of its output, optionally symlinks it, and
-answers commands with :class:`~hardware.emulator.model.ControllerModel` until it is told to stop
-(SIGTERM / SIGINT) or a fault closes the link.
+answers commands with :class:`~kinframe_hardware.emulator.model.ControllerModel` until it is
+told to stop (SIGTERM / SIGINT) or a fault closes the link.
 
 Every received command goes to the log (JSON lines, ``--log``); the true motor state is written
 to the state file (JSON, ``--state``) whenever a command arrived or a motor moved.
@@ -28,13 +28,14 @@ import sys
 import termios
 import time
 import tty
+from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
-from hardware.emulator.model import ControllerModel, EmulatorSettings, FaultSettings
-from hardware.exceptions import EmulatorError
+from ..exceptions import EmulatorError
+from .model import ControllerModel, EmulatorSettings, FaultSettings
 
-__all__ = ["serve"]
+__all__ = ["ServeOptions", "serve"]
 
 
 class _Log:
@@ -104,144 +105,207 @@ def _clear_stale_exclusive(slave: int) -> bool:
     return True
 
 
+@dataclass(frozen=True)
+class ServeOptions:
+    """Where the emulator announces its pty and records what it does, and when it ends itself.
+
+    Attributes:
+        link: also make this path a symlink to the pty.
+        log: JSON-lines log of every received command.
+        state: JSON file with the true motor state.
+        announce: where the pty path is printed (standard output when ``None``).
+        parent: exit when this process is no longer the parent (no orphaned emulators).
+    """
+
+    link: str | None = None
+    log: str | None = None
+    state: str | None = None
+    announce: IO[str] | None = None
+    parent: int | None = None
+
+
 def serve(
     settings: EmulatorSettings | None = None,
     faults: FaultSettings | None = None,
-    *,
-    link: str | None = None,
-    log: str | None = None,
-    state: str | None = None,
-    announce: IO[str] | None = None,
-    parent: int | None = None,
+    options: ServeOptions | None = None,
 ) -> int:
     """Run the emulator until SIGTERM/SIGINT or an injected link failure. Returns 0.
 
     Args:
         settings: controller behaviour and the arm's truth.
         faults: faults to inject.
-        link: also make this path a symlink to the pty.
-        log: JSON-lines log of every received command.
-        state: JSON file with the true motor state.
-        announce: where the pty path is printed (stdout by default).
-        parent: exit when this process is no longer the parent (no orphaned emulators).
+        options: the pty's symlink, the log and state files, the parent process.
 
     Raises:
-        EmulatorError: ``link`` exists and is not a symlink.
+        EmulatorError: ``options.link`` exists and is not a symlink.
     """
     settings = settings or EmulatorSettings()
     faults = faults or FaultSettings()
-    announce = announce or sys.stdout
+    options = options or ServeOptions()
     start = time.monotonic()
-    model = ControllerModel(settings, faults, now=start)
     master, slave = os.openpty()
     # Raw: the line discipline must neither echo nor turn CR into LF (the controller sees CR).
     tty.setraw(slave)
     tty.setraw(master)
     path = os.ttyname(slave)
-    if link:
-        link_path = Path(link)
+    if options.link:
+        link_path = Path(options.link)
         if link_path.is_symlink():
             link_path.unlink()
         elif link_path.exists():
             os.close(master)
             os.close(slave)
-            raise EmulatorError(f"--link {link}: the path exists and is not a symlink")
+            raise EmulatorError(f"--link {options.link}: the path exists and is not a symlink")
         os.symlink(path, link_path)
-    stopping = {"flag": False}
-
-    def _stop(signum: int, frame: object) -> None:
-        stopping["flag"] = True
-
-    signal.signal(signal.SIGTERM, _stop)
-    signal.signal(signal.SIGINT, _stop)
-    logger = _Log(log, start)
-    logger.write(
-        start,
-        {
-            "event": "start",
-            "pty": path,
-            "rate": settings.rate,
-            "seed": settings.seed,
-            "echo": settings.echo,
-            "outstanding": settings.protocol.outstanding,
-            "faults": {
-                "drop": faults.drop,
-                "garble": faults.garble,
-                "garble_at": {f"{k}:{n}": f"0x{b:02x}" for (k, n), b in faults.garble_at.items()},
-                "stall": faults.stall,
-                "dead_switch": faults.dead_switch,
-                "close_after_commands": faults.close_after_commands,
-                "close_after_seconds": faults.close_after_seconds,
-                "foreign_reset_after": faults.foreign_reset_after,
-            },
-        },
-    )
-    _write_state(state, model, {"pty": path, "link": "open"})
+    server = _Server(ControllerModel(settings, faults, now=start), options, master, slave, start)
+    signal.signal(signal.SIGTERM, server.stop)
+    signal.signal(signal.SIGINT, server.stop)
+    server.log.write(start, _start_entry(path, settings, faults))
+    server.write_state("open")
+    announce = options.announce or sys.stdout
     announce.write(path + "\n")
     announce.flush()
-    buffer = b""
-    reason = "stopped"
-    last_signature = model.signature()
-    quiet_since = start
     try:
-        while not stopping["flag"]:
+        server.run()
+    finally:
+        server.close()
+        if options.link and Path(options.link).is_symlink():
+            Path(options.link).unlink()
+    return 0
+
+
+def _start_entry(path: str, settings: EmulatorSettings, faults: FaultSettings) -> dict[str, Any]:
+    """The log's first entry: the pty and every setting and fault of this run."""
+    return {
+        "event": "start",
+        "pty": path,
+        "rate": settings.rate,
+        "seed": settings.seed,
+        "echo": settings.echo,
+        "outstanding": settings.protocol.outstanding,
+        "faults": {
+            "drop": faults.drop,
+            "garble": faults.garble,
+            "garble_at": {f"{k}:{n}": f"0x{b:02x}" for (k, n), b in faults.garble_at.items()},
+            "stall": faults.stall,
+            "dead_switch": faults.dead_switch,
+            "close_after_commands": faults.close_after_commands,
+            "close_after_seconds": faults.close_after_seconds,
+            "foreign_reset_after": faults.foreign_reset_after,
+        },
+    }
+
+
+class _Server:
+    """The pty loop: reads command lines, answers them with the model, logs and records state.
+
+    Args:
+        model: the emulated controller.
+        options: the log and state files and the parent process.
+        master, slave: the pty's descriptors (closed by :meth:`close`).
+        start: when the emulator started [s, monotonic].
+    """
+
+    def __init__(
+        self, model: ControllerModel, options: ServeOptions, master: int, slave: int, start: float
+    ) -> None:
+        self.model = model
+        self.faults = model.faults
+        self.options = options
+        self.master = master
+        self.slave = slave
+        self.start = start
+        self.path = os.ttyname(slave)
+        self.log = _Log(options.log, start)
+        self.stopping = False
+        self.reason = "stopped"
+        self._buffer = b""
+        self._signature = model.signature()
+        self._quiet_since = start
+
+    def stop(self, signum: int, frame: object) -> None:
+        """The SIGTERM/SIGINT handler: end the loop."""
+        self.stopping = True
+
+    def _end(self, reason: str) -> None:
+        self.reason = reason
+        self.stopping = True
+
+    def write_state(self, link: str, **extra: Any) -> None:
+        _write_state(self.options.state, self.model, {"pty": self.path, "link": link, **extra})
+
+    def run(self) -> None:
+        model = self.model
+        while not self.stopping:
             timeout = 0.005 if model.moving else 0.05
             try:
-                ready, _, _ = select.select([master], [], [], timeout)
+                ready, _, _ = select.select([self.master], [], [], timeout)
             except InterruptedError:
                 continue
             now = time.monotonic()
             model.advance(now)
-            handled = False
-            if ready:
-                try:
-                    data = os.read(master, 4096)
-                except OSError:
-                    data = b""
-                buffer += data
-                while b"\r" in buffer:
-                    line, buffer = buffer.split(b"\r", 1)
-                    reply, entry = model.handle(line.replace(b"\n", b""), time.monotonic())
-                    # Log first: once the host has the reply, the log already shows the command.
-                    logger.write(now, entry)
-                    if reply:
-                        os.write(master, reply)
-                    handled = True
-                    if model.commands == faults.foreign_reset_after:
-                        reply, entry = model.foreign_reset(time.monotonic())
-                        logger.write(now, entry)
-                        os.write(master, reply)
-                    limit = faults.close_after_commands
-                    if limit is not None and model.commands >= limit:
-                        reason = f"fault: link closed after {limit} commands"
-                        stopping["flag"] = True
-                        break
-            if parent is not None and os.getppid() != parent:
-                reason = "the parent process exited"
-                stopping["flag"] = True
-            limit_s = faults.close_after_seconds
-            if limit_s is not None and now - start >= limit_s:
-                reason = f"fault: link closed after {limit_s:g} s"
-                stopping["flag"] = True
-            if ready:
-                quiet_since = now
-            elif now - quiet_since > 0.5:
-                quiet_since = now
-                if _clear_stale_exclusive(slave):
-                    logger.write(now, {"event": "stale_exclusive_cleared"})
+            handled = self._receive(now) if ready else False
+            self._check_ends(now)
+            self._housekeep(bool(ready), now)
             signature = model.signature()
-            if handled or signature != last_signature:
-                _write_state(state, model, {"pty": path, "link": "open"})
-                last_signature = signature
-    finally:
-        _let_host_read(slave)
+            if handled or signature != self._signature:
+                self.write_state("open")
+                self._signature = signature
+
+    def _receive(self, now: float) -> bool:
+        """Answer every complete line that arrived; True when there was one."""
+        try:
+            data = os.read(self.master, 4096)
+        except OSError:
+            data = b""
+        self._buffer += data
+        handled = False
+        while b"\r" in self._buffer:
+            line, self._buffer = self._buffer.split(b"\r", 1)
+            self._answer(line.replace(b"\n", b""), now)
+            handled = True
+            limit = self.faults.close_after_commands
+            if limit is not None and self.model.commands >= limit:
+                self._end(f"fault: link closed after {limit} commands")
+                break
+        return handled
+
+    def _answer(self, line: bytes, now: float) -> None:
+        reply, entry = self.model.handle(line, time.monotonic())
+        # Log first: once the host has the reply, the log already shows the command.
+        self.log.write(now, entry)
+        if reply:
+            os.write(self.master, reply)
+        if self.model.commands == self.faults.foreign_reset_after:
+            reply, entry = self.model.foreign_reset(time.monotonic())
+            self.log.write(now, entry)
+            os.write(self.master, reply)
+
+    def _check_ends(self, now: float) -> None:
+        """End the loop when the parent is gone or the link's time is up (a fault)."""
+        parent = self.options.parent
+        if parent is not None and os.getppid() != parent:
+            self._end("the parent process exited")
+        limit = self.faults.close_after_seconds
+        if limit is not None and now - self.start >= limit:
+            self._end(f"fault: link closed after {limit:g} s")
+
+    def _housekeep(self, ready: bool, now: float) -> None:
+        """While the link is quiet, clear an exclusive mark no live session holds."""
+        if ready:
+            self._quiet_since = now
+        elif now - self._quiet_since > 0.5:
+            self._quiet_since = now
+            if _clear_stale_exclusive(self.slave):
+                self.log.write(now, {"event": "stale_exclusive_cleared"})
+
+    def close(self) -> None:
+        """Let the host read the last replies, close the pty, and record why the link closed."""
+        _let_host_read(self.slave)
         now = time.monotonic()
-        model.advance(now)
-        os.close(master)
-        os.close(slave)
-        logger.write(now, {"event": "link_closed", "reason": reason})
-        _write_state(state, model, {"pty": path, "link": "closed", "reason": reason})
-        logger.close()
-        if link and Path(link).is_symlink():
-            Path(link).unlink()
-    return 0
+        self.model.advance(now)
+        os.close(self.master)
+        os.close(self.slave)
+        self.log.write(now, {"event": "link_closed", "reason": self.reason})
+        self.write_state("closed", reason=self.reason)
+        self.log.close()

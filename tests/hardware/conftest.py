@@ -1,6 +1,6 @@
 """Fixtures of the hardware tests: emulator processes on real pseudo-terminals, fast settings.
 
-Every emulator is a separate process (``python -m hardware.emulator``) stopped at teardown.
+Every emulator is a separate process (``python -m kinframe_hardware.emulator``) stopped at teardown.
 Tests run the motors at 20,000 steps/s with millisecond polling so the group stays fast; the
 protocol and the driver are the same as at the real arm's few hundred steps/s.
 """
@@ -14,11 +14,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hardware.arm import RhinoArm
-from hardware.calibration import default_calibration
-from hardware.controller import MotionSettings
-from hardware.emulator.process import EmulatorProcess
-from hardware.link import LinkSettings
+from kinframe_hardware.arm import RhinoArm
+from kinframe_hardware.calibration import default_calibration
+from kinframe_hardware.controller import MotionSettings
+from kinframe_hardware.emulator.process import EmulatorProcess
+from kinframe_hardware.link import LinkSettings
 
 FAST_RATE = 20000
 FAST_EMULATOR = ("--rate", str(FAST_RATE), "--reset-time", "0.01")

@@ -7,12 +7,13 @@ import time
 import numpy as np
 import pytest
 
-from hardware.arm import EstimateMarginError, RhinoArm
-from hardware.calibration import default_calibration
-from hardware.exceptions import RhinoError, SoftLimitError
-from hardware.journal import read_journal, replay_counts, sent_commands
 from kinframe.exceptions import ConfigurationError, UnreachableTargetError
-from kinframe.ik import Target
+from kinframe.ik import solve_ik
+from kinframe.ik.analytic.rhino import gripper_pitch_roll, rhino_target
+from kinframe_hardware.arm import EstimateMarginError, RhinoArm
+from kinframe_hardware.calibration import default_calibration
+from kinframe_hardware.exceptions import RhinoError, SoftLimitError
+from kinframe_hardware.journal import read_journal, replay_counts, sent_commands
 
 CAL = default_calibration()
 RESOLUTION = np.array([j.resolution for j in CAL.joints])  # one count [rad, m]
@@ -57,15 +58,11 @@ def test_five_values_keep_the_gripper(homed, true_counts):
 
 
 def test_world_moves_reach_the_target_pose(homed, true_q, rhino):
-    try:
-        from kinframe.ik.analytic.rhino import RhinoXRSolver, gripper_pitch_roll  # noqa: F401
-    except ImportError as exc:
-        pytest.skip(f"kinframe.ik.analytic.rhino not available yet: {exc}")
     emu, arm = homed
     for q_goal in ([0.5, -0.6, 1.1, 0.4, -1.0, 0.004], [-1.2, -1.0, 1.4, 0.9, 0.6, 0.004]):
         T_goal = rhino.fk(np.array(q_goal), "tool").copy()
         pitch, roll = gripper_pitch_roll(rhino, np.array(q_goal))
-        state = arm.move_to(*T_goal[:3, 3], pitch=pitch, roll=roll)
+        state = arm.move_to(T_goal[:3, 3], pitch=pitch, roll=roll)
         T_true = rhino.fk(true_q(emu), "tool")
         assert np.linalg.norm(T_true[:3, 3] - T_goal[:3, 3]) < 3e-3
         assert np.abs(T_true[:3, :3] - T_goal[:3, :3]).max() < 1e-2
@@ -73,14 +70,10 @@ def test_world_moves_reach_the_target_pose(homed, true_q, rhino):
 
 
 def test_unreachable_world_targets_send_nothing(homed):
-    try:
-        from kinframe.ik.analytic.rhino import RhinoXRSolver  # noqa: F401
-    except ImportError as exc:
-        pytest.skip(f"kinframe.ik.analytic.rhino not available yet: {exc}")
     emu, arm = homed
     before = emu.commands()
     with pytest.raises(UnreachableTargetError, match="not reachable.*nothing sent"):
-        arm.move_to(1.5, 0.0, 0.2, pitch=0.0)
+        arm.move_to([1.5, 0.0, 0.2], pitch=0.0)
     assert emu.commands() == before
 
 
@@ -245,18 +238,18 @@ def test_moves_on_estimates_keep_the_estimates_bound_from_every_limit(homed, tru
 
 
 def test_world_moves_on_estimates_keep_the_margin_too(homed):
-    pytest.importorskip("kinframe.ik.analytic.rhino")
     emu, arm = homed
     arm.move_joints([-2.5, 0.0, 0.0, 0.0, 0.0])
     _cut_a_waist_move_short(arm)
     # A tool point out along the waist at -2.95 rad that only front branches reach: each
     # turns the waist to -2.95, within the margin of its limit.
     x, y = 0.4 * np.cos(-2.95), 0.4 * np.sin(-2.95)
-    solutions = arm._ik_solver().solve(Target([x, y, 0.26], pitch=1.2, roll=0.0)).solutions
+    goal = rhino_target([x, y, 0.26], pitch=1.2, roll=0.0)
+    solutions = solve_ik(arm.robot, goal, "tool", method="analytic").solutions
     assert solutions and all(abs(q[0] + 2.95) < 1e-9 for q in solutions)
     before = emu.commands()
     with pytest.raises(UnreachableTargetError, match="narrowed by the margin estimated counts"):
-        arm.move_to(x, y, 0.26, pitch=1.2)
+        arm.move_to([x, y, 0.26], pitch=1.2)
     assert emu.commands() == before
 
 

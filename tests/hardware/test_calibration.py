@@ -11,13 +11,13 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from hardware.calibration import (
+from kinframe_hardware.calibration import (
     JOINTS,
     Calibration,
     default_calibration,
     load_calibration,
 )
-from hardware.exceptions import CalibrationError
+from kinframe_hardware.exceptions import CalibrationError
 
 DEFAULT = default_calibration()
 COUPLED = Calibration.from_dict(
@@ -236,7 +236,7 @@ def test_implausible_values_are_refused_in_one_line(tmp_path, rhino, content, li
     assert message.startswith(f"calibration {path}: ")
     assert re.search(line, message), message
     # A session refuses the file before it opens the port: nothing can be sent.
-    from hardware.arm import RhinoArm
+    from kinframe_hardware.arm import RhinoArm
 
     with pytest.raises(CalibrationError):
         RhinoArm("/dev/null-port", calibration=path, robot=rhino)

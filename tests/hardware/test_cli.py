@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 import serial
 
-from hardware.journal import DEFAULT_JOURNAL, read_journal
 from kinframe.cli import main
+from kinframe_hardware.journal import DEFAULT_JOURNAL, read_journal
 
 FAST = [
     "--emulate",
@@ -88,7 +88,6 @@ def test_move_outside_the_soft_limits_fails_before_homing(capsys, tmp_path):
 
 
 def test_goto_a_world_point(capsys):
-    pytest.importorskip("kinframe.ik.analytic.rhino", reason="the Rhino analytic IK not merged")
     code, out, err = _run(
         capsys, "goto", "0.35", "0.10", "0.15", "--pitch", "1.2", "--roll", "0.3", *FAST, "--json"
     )
@@ -98,7 +97,6 @@ def test_goto_a_world_point(capsys):
 
 
 def test_goto_out_of_reach_is_exit_code_3_and_moves_nothing(capsys, tmp_path):
-    pytest.importorskip("kinframe.ik.analytic.rhino", reason="the Rhino analytic IK not merged")
     journal = tmp_path / "goto.jsonl"
     argv = ["goto", "2", "0", "0", "--pitch", "0", *FAST, "--journal", str(journal)]
     code, _out, err = _run(capsys, *argv)

@@ -6,10 +6,10 @@ import time
 
 import pytest
 
-from hardware.controller import MarkIIIController, MotionSettings
-from hardware.exceptions import MotionTimeoutError, RhinoError, RhinoLinkError, StallError
-from hardware.link import LinkSettings, RhinoLink
-from hardware.protocol import ProtocolSettings, parse_command
+from kinframe_hardware.controller import MarkIIIController, MotionSettings
+from kinframe_hardware.exceptions import MotionTimeoutError, RhinoError, RhinoLinkError, StallError
+from kinframe_hardware.link import LinkSettings, RhinoLink
+from kinframe_hardware.protocol import ProtocolSettings, parse_command
 
 
 def _controller(emu, settings: LinkSettings, motion: MotionSettings, **kw) -> MarkIIIController:

@@ -173,7 +173,7 @@ def test_seeded_arms_start_away_from_home(emulator):
 
 def test_module_entry_point_rejects_bad_flags():
     result = subprocess.run(
-        [sys.executable, "-m", "hardware.emulator", "--stall", "Z"],
+        [sys.executable, "-m", "kinframe_hardware.emulator", "--stall", "Z"],
         capture_output=True,
         text=True,
         timeout=30,
@@ -186,7 +186,7 @@ def test_an_orphaned_emulator_exits_by_itself(tmp_path):
     # A parent that dies without stopping its emulator (kill -9, a crash) leaves no orphan:
     # here the parent is a shell that starts it and exits at once.
     state = tmp_path / "state.json"
-    emulator = f'"{sys.executable}" -m hardware.emulator --state "{state}" --parent $$'
+    emulator = f'"{sys.executable}" -m kinframe_hardware.emulator --state "{state}" --parent $$'
     script = f"{emulator} >/dev/null 2>&1 & echo $!"
     pid = int(
         subprocess.run(["sh", "-c", script], capture_output=True, text=True, timeout=30).stdout

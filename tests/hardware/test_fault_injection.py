@@ -23,11 +23,11 @@ from pathlib import Path
 
 import pytest
 
-from hardware.arm import RhinoArm
-from hardware.controller import MotionSettings
-from hardware.exceptions import HomingError, PortInUseError, RhinoError
-from hardware.journal import read_journal, sent_commands
-from hardware.link import LinkSettings, RhinoLink
+from kinframe_hardware.arm import RhinoArm
+from kinframe_hardware.controller import MotionSettings
+from kinframe_hardware.exceptions import HomingError, PortInUseError, RhinoError
+from kinframe_hardware.journal import read_journal, sent_commands
+from kinframe_hardware.link import LinkSettings, RhinoLink
 
 #: The resumed sessions start from zero counts, so the emulator starts every axis at its home
 #: (the gripper at its home opening, 10 counts from the closed stop).

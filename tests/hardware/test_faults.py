@@ -8,17 +8,17 @@ import time
 
 import pytest
 
-from hardware.arm import RhinoArm
-from hardware.controller import MotionSettings
-from hardware.exceptions import (
+from kinframe_hardware.arm import RhinoArm
+from kinframe_hardware.controller import MotionSettings
+from kinframe_hardware.exceptions import (
     MotionTimeoutError,
     RhinoLinkError,
     StallError,
     StopFailedError,
 )
-from hardware.journal import read_journal, sent_commands
-from hardware.link import LinkSettings
-from hardware.protocol import parse_command
+from kinframe_hardware.journal import read_journal, sent_commands
+from kinframe_hardware.link import LinkSettings
+from kinframe_hardware.protocol import parse_command
 
 
 def _wait_for_last_command(emu, command: str, timeout: float = 5.0) -> None:

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from hardware.exceptions import HomingError, NotHomedError, RhinoError
-from hardware.homing import HomingSettings
-from hardware.journal import read_journal
+from kinframe_hardware.exceptions import HomingError, NotHomedError, RhinoError
+from kinframe_hardware.homing import HomingSettings
+from kinframe_hardware.journal import read_journal
 
 
 def _moves_after_last_reset(emu) -> list[str]:

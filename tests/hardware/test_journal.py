@@ -7,8 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from hardware.exceptions import JournalError
-from hardware.journal import (
+from kinframe.cli import EXIT_ERROR, main
+from kinframe_hardware.exceptions import JournalError
+from kinframe_hardware.journal import (
     Journal,
     read_journal,
     replay_counts,
@@ -16,7 +17,6 @@ from hardware.journal import (
     session_ids,
     state_trajectory,
 )
-from kinframe.cli import EXIT_ERROR, main
 
 
 def test_records_are_flushed_as_written(tmp_path):

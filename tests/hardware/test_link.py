@@ -14,10 +14,10 @@ import time
 
 import pytest
 
-from hardware.exceptions import PortInUseError, RhinoError, RhinoLinkError
-from hardware.journal import Journal, read_journal
-from hardware.link import TIOCGEXCL, LinkSettings, RhinoLink
-from hardware.protocol import decode_outstanding, decode_switches
+from kinframe_hardware.exceptions import PortInUseError, RhinoError, RhinoLinkError
+from kinframe_hardware.journal import Journal, read_journal
+from kinframe_hardware.link import TIOCGEXCL, LinkSettings, RhinoLink
+from kinframe_hardware.protocol import decode_outstanding, decode_switches
 
 
 def test_queries_and_resets_over_a_pty(emulator, fast_link, tmp_path):
@@ -162,7 +162,7 @@ def _exclusive_mark(port: str) -> int:
 def _hold_port(port: str) -> subprocess.Popen:
     """Another process holding the port (prints a line once it has)."""
     code = (
-        "import sys, time; from hardware.link import RhinoLink; "
+        "import sys, time; from kinframe_hardware.link import RhinoLink; "
         f"link = RhinoLink({port!r}).open(); print('held', flush=True); time.sleep(60)"
     )
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)

@@ -6,8 +6,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from hardware.exceptions import ReplyError, RhinoProtocolError
-from hardware.protocol import (
+from kinframe_hardware.exceptions import ReplyError, RhinoProtocolError
+from kinframe_hardware.protocol import (
     MAX_REPLY_VALUE,
     ProtocolSettings,
     decode_outstanding,

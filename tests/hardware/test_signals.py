@@ -19,9 +19,10 @@ from pathlib import Path
 
 import pytest
 
-from hardware.arm import RhinoArm, SignalReceived
-from hardware.journal import read_journal, sent_commands
 from kinframe._launch import python_module_command
+from kinframe_hardware.arm import RhinoArm
+from kinframe_hardware.journal import read_journal, sent_commands
+from kinframe_hardware.signals import SignalReceived
 
 #: Motors at 5,000 steps/s: homing stays quick, and the full-range moves below take about a
 #: second each, so a signal sent once the emulator reports motion lands in the middle of one.
