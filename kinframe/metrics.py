@@ -23,8 +23,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from kinframe.chain import Chain
 from kinframe.exceptions import KinframeError
-from kinframe.robot import TASKS, Robot
+from kinframe.robot import Robot
+from kinframe.tasks import TASKS, resolve_task
 
 __all__ = [
     "Conditioning",
@@ -276,15 +278,6 @@ class Conditioning:
         return float(self.singular_values[-1])
 
 
-def resolve_task(robot: Robot, task: str | None) -> str:
-    """``task`` validated, or the robot's default (``"planar"`` for planar robots, else full)."""
-    if task is None:
-        return robot.default_task()
-    if task not in TASKS:
-        raise KinframeError(f"unknown task {task!r}; use one of {', '.join(TASKS)}")
-    return task
-
-
 def conditioning(
     robot: Robot, q: np.ndarray, frame: str | None = None, task: str | None = None
 ) -> Conditioning:
@@ -337,7 +330,8 @@ def jacobian_derivatives(
     task = resolve_task(robot, task)
     q = robot.check_q(q)
     model, data = robot.model, robot.data
-    fid = robot.frame_id(frame)
+    chain = robot.chain(frame)
+    fid = chain.frame_id
     jid = model.frames[fid].parentJoint
     nv = model.nv
     pin.computeJointJacobians(model, data, q)
@@ -347,10 +341,10 @@ def jacobian_derivatives(
     # the frame enters only through the change of point below.
     # reshape: eigenpy hands back the 6×1 Jacobian of a 1-DOF robot as a flat 6-vector.
     J_w = pin.getJointJacobian(model, data, jid, pin.WORLD).reshape(6, nv)
-    if _has_mimic(model):
+    if any(joint.kind == "mimic" for joint in robot.joints):
         # Pinocchio's kinematic Hessians refuse mimic joints (a gripper): the same Hessian
         # from the joints' WORLD Jacobians.
-        dJ_w = _world_hessian(model, data, jid)
+        dJ_w = _world_hessian(chain, data)
     else:
         pin.computeJointKinematicHessians(model, data)
         H = pin.getJointKinematicHessian(model, data, jid, pin.WORLD)
@@ -374,24 +368,22 @@ def jacobian_derivatives(
     return J[rows], dJ[:, rows]
 
 
-def _has_mimic(model: pin.Model) -> bool:
-    return any(joint.shortname() == "JointModelMimic" for joint in model.joints)
+def _world_hessian(chain: Chain, data: pin.Data) -> np.ndarray:
+    """∂J/∂q_k (nv, 6, nv) of the WORLD Jacobian J of ``chain``'s last joint (the parent of its
+    frame), after computeJointJacobians.
 
-
-def _world_hessian(model: pin.Model, data: pin.Data, jid: int) -> np.ndarray:
-    """∂J/∂q_k (nv, 6, nv) of joint ``jid``'s WORLD Jacobian J, after computeJointJacobians.
-
-    Along the chain from the root to ``jid``, joint j adds T_j = J_j − J_parent(j) to J (its
+    Along the chain from the root, joint j adds T_j = J_j − J_parent(j) to J (its
     motion axes S, in the columns of the joints that drive it: its own, or its leader's
     scaled for a mimic joint). A motion along column k moves the axes of joint j by the Lie
     bracket [J_j[:, k], ·] of the motion axis J_j[:, k] of everything up to and including j:
     ∂T_j[:, c]/∂q_k = J_j[:, k] × T_j[:, c] (spatial cross product), which is Pinocchio's
     kinematic Hessian (equal to it on models without mimic joints).
     """
+    model = chain.model
     nv = model.nv
     dJ = np.zeros((nv, 6, nv))
     parent = np.zeros((6, nv))
-    for j in list(model.supports[jid])[1:]:
+    for j in chain.joint_ids:
         J_j = pin.getJointJacobian(model, data, j, pin.WORLD).reshape(6, nv)
         T = J_j - parent
         v_a, w_a = J_j[:3].T[:, None, :], J_j[3:].T[:, None, :]  # (k, 1, 3)

@@ -42,6 +42,7 @@ from kinframe.robot import Robot
 __all__ = [
     "PosturalController",
     "PosturalError",
+    "PosturalGains",
     "PosturalJacobian",
     "PosturalTrajectory",
 ]
@@ -101,6 +102,27 @@ class PosturalTrajectory:
         return int(self.q.shape[0] - 1)
 
 
+@dataclass(frozen=True)
+class PosturalGains:
+    """The step control of :class:`PosturalController` (validated once).
+
+    Attributes:
+        gain: K_m [rad per (m²/rad)] of Δθ_arm = K_m dM/dθ_arm.
+        max_step: largest arm step per iteration [rad] (‖Δθ_arm‖ is clipped to it).
+        tol: the run has converged when ‖Δθ_arm‖ falls below this [rad].
+    """
+
+    gain: float = 0.5
+    max_step: float = 0.005
+    tol: float = 1e-6
+
+    def __post_init__(self) -> None:
+        for name in ("gain", "max_step", "tol"):
+            value = getattr(self, name)
+            if not (value > 0 and math.isfinite(value)):
+                raise PosturalError(f"{name} must be a positive number, got {value!r}")
+
+
 class PosturalController:
     """Manipulability-based postural control of a finger on an arm (section 3.6.3).
 
@@ -110,9 +132,7 @@ class PosturalController:
         finger_frame: the finger base frame (``palm``); the joints before it are the arm's,
             the joints between it and the tip are the finger's.
         tip_frame: the fingertip frame (the robot's default frame if ``None``).
-        gain: K_m [rad per (m²/rad)] of Δθ_arm = K_m dM/dθ_arm.
-        max_step: largest arm step per iteration [rad] (‖Δθ_arm‖ is clipped to it).
-        tol: the run has converged when ‖Δθ_arm‖ falls below this [rad].
+        gains: ``gain``, ``max_step``, ``tol`` (see :class:`PosturalGains`).
 
     Raises:
         PosturalError: the frames do not split the chain into an arm and a redundant finger,
@@ -124,22 +144,14 @@ class PosturalController:
         robot: Robot,
         finger_frame: str = "palm",
         tip_frame: str | None = None,
-        *,
-        gain: float = 0.5,
-        max_step: float = 0.005,
-        tol: float = 1e-6,
+        **gains: float,
     ) -> None:
-        for name, value in (("gain", gain), ("max_step", max_step), ("tol", tol)):
-            if not (value > 0 and math.isfinite(value)):
-                raise PosturalError(f"{name} must be a positive number, got {value!r}")
+        self.gains = PosturalGains(**gains)
         self.robot = robot
         self.finger_frame = finger_frame
         self.tip_frame = robot.default_frame if tip_frame is None else tip_frame
-        self.gain = float(gain)
-        self.max_step = float(max_step)
-        self.tol = float(tol)
-        arm = _chain(robot, finger_frame)
-        tip_chain = _chain(robot, self.tip_frame)
+        arm = robot.chain(finger_frame).joints
+        tip_chain = robot.chain(self.tip_frame).joints
         if tip_chain[: len(arm)] != arm:
             raise PosturalError(
                 f"{robot.name}: frame {self.tip_frame!r} is not carried by {finger_frame!r}"
@@ -150,12 +162,11 @@ class PosturalController:
                 f"{robot.name}: need arm joints before {finger_frame!r} and at least 3 finger "
                 f"joints after it (a redundant planar finger), got {len(arm)} and {len(finger)}"
             )
-        model = robot.model
-        self.arm_joints = tuple(model.names[j] for j in arm)
-        self.finger_joints = tuple(model.names[j] for j in finger)
-        self.arm_columns = np.array([model.joints[j].idx_v for j in arm])
-        self.finger_columns = np.array([model.joints[j].idx_v for j in finger])
-        self._finger_q = np.array([model.joints[j].idx_q for j in finger])
+        self.arm_joints = tuple(j.name for j in arm)
+        self.finger_joints = tuple(j.name for j in finger)
+        self.arm_columns = np.array([j.idx_v for j in arm])
+        self.finger_columns = np.array([j.idx_v for j in finger])
+        self._finger_q = np.array([j.idx_q for j in finger])
         # The finger alone (arm locked): its manipulability and gradient do not depend on where
         # the arm holds it, since a rigid motion of the base rotates J_f without changing σ_i.
         self.finger = robot.locked(list(self.arm_joints))
@@ -204,8 +215,8 @@ class PosturalController:
             goal,
             self.finger_manipulability,
             self._finger_gradient,
-            self.tip_frame,
-            "planar",
+            frame=self.tip_frame,
+            task="planar",
             joints=self.finger_columns,
         )
         return q
@@ -250,11 +261,12 @@ class PosturalController:
             ``(q_next, ‖Δθ_arm‖)``.
         """
         dM = self.jacobian(q).dM_dtheta_arm
-        dtheta = self.gain * dM
+        gains = self.gains
+        dtheta = gains.gain * dM
         norm = float(np.linalg.norm(dtheta))
-        if norm > self.max_step:
-            dtheta *= self.max_step / norm
-            norm = self.max_step
+        if norm > gains.max_step:
+            dtheta *= gains.max_step / norm
+            norm = gains.max_step
         q_next = np.array(q, dtype=float)
         q_next[self.arm_columns] += dtheta
         return self.optimize_finger(q_next, tip), norm
@@ -271,7 +283,7 @@ class PosturalController:
         for _ in range(max_steps):
             q, moved = self.step(q, tip)
             path.append(q)
-            if moved < self.tol:
+            if moved < self.gains.tol:
                 converged = True
                 break
         Q = np.array(path)
@@ -285,9 +297,3 @@ class PosturalController:
             converged=converged,
             within_limits=all(robot.within_limits(qk) for qk in Q),
         )
-
-
-def _chain(robot: Robot, frame: str) -> list[int]:
-    """The joints that move ``frame``, base outward (``model.supports`` without the world)."""
-    model = robot.model
-    return list(model.supports[model.frames[robot.frame_id(frame)].parentJoint])[1:]

@@ -7,15 +7,17 @@ space: joint velocities θ̇ with J θ̇ = 0 move the robot without moving the t
 * gives the null space (:func:`null_space`, from the SVD of Pinocchio's task Jacobian) and the
   chapter's closed-form null vector of the planar 3R arm (:func:`planar_3r_null_vector`);
 * projects a configuration back onto a task goal by Gauss–Newton iterations
-  (:func:`project_onto_task`);
+  (:func:`project_onto_task`, :meth:`kinframe.tasks.HeldTask.project`);
 * traces a self-motion manifold (:func:`trace_self_motion`, Figures 3.13 and 3.14): a
   predictor step along the null space, then the Gauss–Newton correction, so the task drift
   stays at round-off level; it detects a closed loop and stops at joint limits;
-* climbs a scalar objective along the self-motion (:func:`ascend_self_motion`): the internal
-  motion κ = K ∂p/∂θ of Eqs. 3.23–3.24 with a zero task velocity.
+* climbs a scalar objective along the self-motion: the internal motion κ = (I − J⁺J) ∂p/∂θ of
+  Eqs. 3.23–3.24 with a zero task velocity (:func:`ascend_self_motion`, which runs
+  kinframe's one null-space ascent, :func:`kinframe.ascent.null_space_ascent`, on a
+  :class:`~kinframe.tasks.HeldTask`).
 
-Task goals are 4×4 world poses ``T_world_frame``; the task names are those of
-:data:`kinframe.robot.TASKS` (``"planar"``: x, y; ``"planar_pose"``: x, y, φ; ``"position"``;
+Task goals are 4×4 world poses ``T_world_frame`` or task coordinates, and the task rows those
+of :mod:`kinframe.tasks` (``"planar"``: x, y; ``"planar_pose"``: x, y, φ; ``"position"``;
 ``"full"``: position and orientation, world-aligned).
 """
 
@@ -23,47 +25,47 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from kinframe.exceptions import KinframeError
-from kinframe.robot import TASKS, Robot
+from kinframe.ascent import (
+    RCOND,
+    AscentProblem,
+    AscentSteps,
+    Correction,
+    RedundancyError,
+    null_space,
+    null_space_ascent,
+    require_count,
+    require_number,
+)
+from kinframe.robot import Robot
+from kinframe.tasks import TASKS, HeldTask, resolve_task, task_dimension, task_error
 
 __all__ = [
+    "AscentProblem",
+    "AscentSteps",
+    "Correction",
+    "HeldTask",
+    "Projection",
     "RedundancyError",
     "SelfMotion",
+    "SelfMotionAscent",
+    "TraceSettings",
     "ascend_self_motion",
     "null_space",
+    "null_space_ascent",
     "planar_3r_null_vector",
     "project_onto_task",
     "task_error",
     "trace_self_motion",
 ]
 
-_TWO_PI = 2.0 * math.pi
-# Relative singular-value cut-off of the rank (and of the Gauss–Newton pseudoinverse).
-_RCOND = 1e-10
 
-
-class RedundancyError(KinframeError):
-    """A redundancy computation cannot proceed (no null space, bad step, no convergence)."""
-
-
-def null_space(J: np.ndarray, rcond: float = _RCOND) -> np.ndarray:
-    """Orthonormal basis (m, m − rank) of the null space of an n×m Jacobian, from its SVD.
-
-    Singular values below ``rcond · σ_max`` count as zero, so at a singular configuration the
-    basis grows by the lost directions.
-    """
-    J = np.atleast_2d(np.asarray(J, dtype=float))
-    _, s, Vt = np.linalg.svd(J, full_matrices=True)
-    rank = int(np.sum(s > rcond * (s[0] if s.size else 0.0))) if s.size else 0
-    return Vt[rank:].T.copy()
-
-
-def planar_3r_null_vector(q: np.ndarray, lengths: Sequence[float]) -> np.ndarray:
+def planar_3r_null_vector(q: np.ndarray | Sequence[float], lengths: Sequence[float]) -> np.ndarray:
     """The chapter's closed-form null vector of the planar 3R arm (section 3.7).
 
     θ̇_null = [l2 l3 s3, −l2 l3 s3 − l1 l3 s23, l1 l2 s2 + l1 l3 s23]: the cross product of the
@@ -77,64 +79,34 @@ def planar_3r_null_vector(q: np.ndarray, lengths: Sequence[float]) -> np.ndarray
         The (unnormalised) null vector [m² per rad of θ̇ scale].
     """
     theta = np.asarray(q, dtype=float).reshape(-1)
-    lengths = np.asarray(lengths, dtype=float).reshape(-1)
-    if theta.shape != (3,) or lengths.shape != (3,):
+    ell = np.asarray(lengths, dtype=float).reshape(-1)
+    if theta.shape != (3,) or ell.shape != (3,):
         raise RedundancyError(
             f"the 3R null vector takes 3 joint angles and 3 link lengths, got {theta.size} "
-            f"and {lengths.size}"
+            f"and {ell.size}"
         )
-    l1, l2, l3 = lengths
+    l1, l2, l3 = ell
     s2, s3, s23 = math.sin(theta[1]), math.sin(theta[2]), math.sin(theta[1] + theta[2])
     return np.array([l2 * l3 * s3, -l2 * l3 * s3 - l1 * l3 * s23, l1 * l2 * s2 + l1 * l3 * s23])
 
 
-def _check_task(task: str) -> str:
-    if task not in TASKS:
-        raise RedundancyError(f"unknown task {task!r}; use one of {', '.join(TASKS)}")
-    return task
+@dataclass(frozen=True)
+class Projection:
+    """The settings of :func:`project_onto_task`.
 
-
-def task_error(
-    robot: Robot, q: np.ndarray, goal: np.ndarray, frame: str | None = None, task: str = "full"
-) -> np.ndarray:
-    """The task-space error from ``frame`` at ``q`` to the pose ``goal`` (world frame).
-
-    Rows match :meth:`Robot.task_jacobian`: positions p_goal − p [m] (world axes); for
-    ``"full"`` the world rotation vector log(R_goal Rᵀ) [rad]; for ``"planar_pose"`` the
-    wrapped difference of the angles φ about z [rad]. A Gauss–Newton step is Δq = J⁺ e.
+    Attributes:
+        joints: velocity indices of the joints allowed to move (all if ``None``).
+        tol: convergence tolerance on ‖e‖∞ [m, rad] (≥ 0).
+        max_iterations: iteration cap (≥ 0).
     """
-    T = robot.fk(q, frame)
-    goal = np.asarray(goal, dtype=float)
-    e_p = goal[:3, 3] - T[:3, 3]
-    if task == "planar":
-        return e_p[:2]
-    if task == "position":
-        return e_p
-    if task == "planar_pose":
-        phi = math.atan2(T[1, 0], T[0, 0])
-        phi_goal = math.atan2(goal[1, 0], goal[0, 0])
-        d = (phi_goal - phi + math.pi) % _TWO_PI - math.pi
-        return np.array([e_p[0], e_p[1], d])
-    if task == "full":
-        return np.concatenate([e_p, pin.log3(goal[:3, :3] @ T[:3, :3].T)])
-    raise RedundancyError(f"unknown task {task!r}; use one of {', '.join(TASKS)}")
 
+    joints: Sequence[int] | np.ndarray | None = None
+    tol: float = 1e-12
+    max_iterations: int = 30
 
-def _columns(robot: Robot, joints: Sequence[int] | None) -> np.ndarray:
-    if joints is None:
-        return np.arange(robot.nv)
-    cols = np.asarray(joints, dtype=int).reshape(-1)
-    if cols.size == 0 or cols.min() < 0 or cols.max() >= robot.nv:
-        raise RedundancyError(
-            f"{robot.name}: joint columns must be indices in [0, {robot.nv}), got {cols.tolist()}"
-        )
-    return cols
-
-
-def _step(robot: Robot, q: np.ndarray, cols: np.ndarray, dq_cols: np.ndarray) -> np.ndarray:
-    dq = np.zeros(robot.nv)
-    dq[cols] = dq_cols
-    return pin.integrate(robot.model, q, dq)
+    def __post_init__(self) -> None:
+        require_number("tol", self.tol, positive=False)
+        require_count("max_iterations", self.max_iterations, 0)
 
 
 def project_onto_task(
@@ -143,46 +115,117 @@ def project_onto_task(
     goal: np.ndarray,
     frame: str | None = None,
     task: str = "full",
-    *,
-    joints: Sequence[int] | None = None,
-    tol: float = 1e-12,
-    max_iterations: int = 30,
+    **settings: Any,
 ) -> tuple[np.ndarray, float]:
-    """Gauss–Newton projection of ``q`` onto the configurations that meet ``goal``.
-
-    Iterates Δq = J⁺ e (minimum-norm steps, so the correction is orthogonal to the null space)
-    until ‖e‖∞ ≤ ``tol``; converges quadratically near a regular solution.
+    """Gauss–Newton projection of ``q`` onto the configurations that meet ``goal``
+    (:meth:`kinframe.tasks.HeldTask.project`).
 
     Args:
         robot: the model.
         q: start configuration (``nq``).
-        goal: the frame's goal pose ``T_world_frame`` (4×4).
+        goal: the frame's goal pose ``T_world_frame`` (4×4) or task coordinates.
         frame: the frame (the robot's default if ``None``).
-        task: which rows of the pose to meet (see :func:`task_error`).
-        joints: velocity indices of the joints allowed to move (all if ``None``).
-        tol: convergence tolerance on ‖e‖∞ [m, rad].
-        max_iterations: iteration cap.
+        task: which rows of the pose to meet (see :mod:`kinframe.tasks`).
+        settings: ``joints``, ``tol``, ``max_iterations`` (see :class:`Projection`).
 
     Returns:
         ``(q, error)``: the corrected configuration and its final ‖e‖∞ (> ``tol`` when the
         iteration did not converge, e.g. for an unreachable goal).
     """
-    _check_task(task)
-    cols = _columns(robot, joints)
-    q = robot.check_q(q)
-    e = task_error(robot, q, goal, frame, task)
-    err = float(np.max(np.abs(e)))
-    for _ in range(max_iterations):
-        if err <= tol:
-            break
-        J = robot.task_jacobian(q, frame, task)[:, cols]
-        dq = np.linalg.lstsq(J, e, rcond=_RCOND)[0]
-        q = _step(robot, q, cols, dq)
-        e = task_error(robot, q, goal, frame, task)
-        err = float(np.max(np.abs(e)))
-    return q, err
+    options = Projection(**settings)
+    held = HeldTask(robot, goal, frame, task, options.joints)
+    return held.project(q, options.tol, options.max_iterations)
 
 
+@dataclass(frozen=True)
+class SelfMotionAscent:
+    """The settings of :func:`ascend_self_motion`.
+
+    Attributes:
+        frame, task: the frame and the task rows held fixed (default ``"planar"``).
+        joints: velocity indices of the joints allowed to move (all if ``None``).
+        max_step: largest joint step per iteration [rad].
+        max_iterations: iteration cap.
+        tol: stop when the accepted step is shorter than this [rad].
+        task_tol: Gauss–Newton tolerance [m, rad].
+    """
+
+    frame: str | None = None
+    task: str = "planar"
+    joints: Sequence[int] | np.ndarray | None = None
+    max_step: float = 0.1
+    max_iterations: int = 100
+    tol: float = 1e-10
+    task_tol: float = 1e-12
+    steps: AscentSteps = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        steps = AscentSteps(
+            max_step=self.max_step, tol=self.tol, max_iterations=self.max_iterations
+        )
+        object.__setattr__(self, "steps", steps)
+
+
+def ascend_self_motion(
+    robot: Robot,
+    q: np.ndarray,
+    goal: np.ndarray,
+    objective: Callable[[np.ndarray], float],
+    gradient: Callable[[np.ndarray], np.ndarray],
+    **settings: Any,
+) -> tuple[np.ndarray, int]:
+    """Maximise ``objective`` along the self-motion of ``goal`` (Eqs. 3.23–3.24 with ẋ = 0).
+
+    Each iteration moves along the null-space projection of the gradient, κ = (I − J⁺J) ∂p/∂θ
+    (Eq. 3.24), with a Barzilai–Borwein step length (a secant estimate of the curvature of p
+    along the manifold, capped at ``max_step``), re-projects onto the goal by Gauss–Newton and
+    halves the step if p decreased (:func:`null_space_ascent`). It stops when a step moves less
+    than ``tol`` [rad].
+
+    Args:
+        robot: the model.
+        q: a configuration meeting ``goal`` (``nq``).
+        goal: the pose held fixed ``T_world_frame`` (4×4), or task coordinates.
+        objective: p(q), to maximise.
+        gradient: ∂p/∂q (``nv``).
+        settings: ``frame``, ``task``, ``joints``, ``max_step``, ``max_iterations``, ``tol``,
+            ``task_tol`` (see :class:`SelfMotionAscent`).
+
+    Returns:
+        ``(q, iterations)``: the (locally) optimal configuration on the self-motion.
+    """
+    options = SelfMotionAscent(**settings)
+    held = HeldTask(robot, goal, options.frame, options.task, options.joints)
+    q, _ = held.project(q, options.task_tol)
+    problem = _self_motion_problem(held, objective, gradient, options.task_tol)
+    return null_space_ascent(q, problem, options.steps)
+
+
+def _self_motion_problem(
+    held: HeldTask,
+    objective: Callable[[np.ndarray], float],
+    gradient: Callable[[np.ndarray], np.ndarray],
+    tol: float,
+) -> AscentProblem:
+    """The ascent along ``held``'s self-motion: Gauss–Newton to ``tol`` after each step."""
+    model = held.robot.model
+
+    def correct(q: np.ndarray, _budget: int) -> Correction:
+        q, err = held.project(q, tol)
+        return Correction(q, err <= tol)
+
+    return AscentProblem(
+        jacobian=held.jacobian,
+        gradient=gradient,
+        correct=correct,
+        integrate=lambda q, dq: pin.integrate(model, q, dq),
+        difference=lambda q0, q1: pin.difference(model, q0, q1),
+        columns=held.columns,
+        objective=objective,
+    )
+
+
+# -- self-motion traces -------------------------------------------------------------------------
 @dataclass(frozen=True)
 class SelfMotion:
     """A traced self-motion manifold (Figures 3.13, 3.14).
@@ -226,46 +269,13 @@ class SelfMotion:
         return int(self.q.shape[0])
 
 
-def _revolute(robot: Robot) -> np.ndarray:
-    mask = np.zeros(robot.nv, dtype=bool)
-    for joint, kind in zip(list(robot.model.joints)[1:], robot.joint_types(), strict=True):
-        if kind in ("revolute", "continuous") and joint.nv == 1:
-            mask[joint.idx_v] = True
-    return mask
+@dataclass(frozen=True)
+class TraceSettings:
+    """The settings of :func:`trace_self_motion`.
 
-
-def trace_self_motion(
-    robot: Robot,
-    q0: np.ndarray,
-    frame: str | None = None,
-    task: str | None = None,
-    *,
-    step: float = 0.02,
-    max_steps: int = 5000,
-    direction: np.ndarray | None = None,
-    tangent: Callable[[np.ndarray], np.ndarray] | None = None,
-    respect_limits: bool = True,
-    bidirectional: bool = True,
-    tol: float = 1e-12,
-) -> SelfMotion:
-    """Trace the self-motion manifold through ``q0`` by integrating the null space.
-
-    Each step is a predictor q + h t along the unit null vector t that continues the previous
-    direction (the null-space projection of the last secant), then the Gauss–Newton projection
-    :func:`project_onto_task` back onto the start pose of the frame, so the drift stays at
-    round-off level instead of growing with the integration error. A step whose correction
-    fails or jumps is halved. The trace stops when it returns to ``q0`` (a closed loop), at a
-    joint limit, at a singularity (the null space changes dimension), or after ``max_steps``;
-    with ``bidirectional`` an open trace is continued from ``q0`` the other way.
-
-    Args:
-        robot: a redundant robot for the task (more joints than task rows).
-        q0: start configuration (``nq``).
-        frame: the frame held fixed (the robot's default if ``None``).
-        task: the task rows held fixed (default: ``"planar"`` for planar robots, else
-            ``"full"``).
-        step: joint-space step length h [rad].
-        max_steps: step cap per direction.
+    Attributes:
+        step: joint-space step length h [rad] (> 0).
+        max_steps: step cap per direction (> 0).
         direction: initial joint-space direction (projected onto the null space); default the
             first SVD null vector, signed so that its largest entry is positive.
         tangent: optional null-vector function ``q -> (nv,)`` or ``(nv, k)`` replacing the SVD,
@@ -274,221 +284,199 @@ def trace_self_motion(
             loop closes modulo 2π.
         bidirectional: trace both ways from ``q0`` when the first direction does not close.
         tol: Gauss–Newton tolerance on the task error [m, rad].
+    """
+
+    step: float = 0.02
+    max_steps: int = 5000
+    direction: np.ndarray | Sequence[float] | None = None
+    tangent: Callable[[np.ndarray], np.ndarray] | None = None
+    respect_limits: bool = True
+    bidirectional: bool = True
+    tol: float = 1e-12
+
+    def __post_init__(self) -> None:
+        if not (self.step > 0 and math.isfinite(self.step)):
+            raise RedundancyError(
+                f"step must be a positive joint-space length [rad], got {self.step!r}"
+            )
+        require_count("max_steps", self.max_steps, 1)
+
+
+def trace_self_motion(
+    robot: Robot,
+    q0: np.ndarray,
+    frame: str | None = None,
+    task: str | None = None,
+    **settings: Any,
+) -> SelfMotion:
+    """Trace the self-motion manifold through ``q0`` by integrating the null space.
+
+    Each step is a predictor q + h t along the unit null vector t that continues the previous
+    direction (the null-space projection of the last secant), then the Gauss–Newton projection
+    (:meth:`~kinframe.tasks.HeldTask.project`) back onto the start pose of the frame, so the
+    drift stays at round-off level instead of growing with the integration error. A step whose
+    correction fails or jumps is halved. The trace stops when it returns to ``q0`` (a closed
+    loop), at a joint limit, at a singularity (the null space changes dimension), or after
+    ``max_steps``; with ``bidirectional`` an open trace is continued from ``q0`` the other way.
+
+    Args:
+        robot: a redundant robot for the task (more joints than task rows).
+        q0: start configuration (``nq``).
+        frame: the frame held fixed (the robot's default if ``None``).
+        task: the task rows held fixed (default: ``"planar"`` for planar robots, else
+            ``"full"``).
+        settings: ``step``, ``max_steps``, ``direction``, ``tangent``, ``respect_limits``,
+            ``bidirectional``, ``tol`` (see :class:`TraceSettings`).
 
     Raises:
         RedundancyError: the task has no null space at ``q0``, or an invalid step.
     """
-    task = _check_task(task or robot.default_task())
-    if not (step > 0 and math.isfinite(step)):
-        raise RedundancyError(f"step must be a positive joint-space length [rad], got {step!r}")
-    if not (isinstance(max_steps, int) and max_steps > 0):
-        raise RedundancyError(f"max_steps must be a positive integer, got {max_steps!r}")
+    options = TraceSettings(**settings)
+    task = resolve_task(robot, task)
     q0 = robot.check_q(q0)
     frame = robot.default_frame if frame is None else frame
-    if respect_limits and not robot.within_limits(q0):
+    if options.respect_limits and not robot.within_limits(q0):
         why = "; ".join(robot.limit_violations(q0))
         raise RedundancyError(f"{robot.name}: q0 is outside the joint limits ({why})")
-    goal = robot.fk(q0, frame).copy()
-    basis = _null_basis(robot, q0, frame, task, tangent)
-    if basis.shape[1] == 0:
-        raise RedundancyError(
-            f"{robot.name}: frame {frame!r} has no null space for task {task!r} at q0 "
-            f"({robot.nv} joints for {len(TASKS[task])} task rows); it is not redundant"
-        )
-    if direction is None:
-        t0 = basis[:, 0]
-        t0 = t0 * (1.0 if t0[np.argmax(np.abs(t0))] > 0 else -1.0)
-    else:
-        d = np.asarray(direction, dtype=float).reshape(-1)
-        if d.shape != (robot.nv,):
-            raise RedundancyError(f"direction must have {robot.nv} entries, got {d.size}")
-        t0 = basis @ (basis.T @ d)
-    revolute = _revolute(robot)
-    ctx = _TraceContext(robot, frame, task, goal, tangent, step, tol, respect_limits, revolute)
-    forward, stop_f, closed = ctx.run(q0, t0, max_steps)
+    tracer = _Tracer(HeldTask(robot, robot.fk(q0, frame).copy(), frame, task), options)
+    t0 = tracer.first_direction(q0)
+    forward, stop_f, closed = tracer.run(q0, t0)
     stops = [stop_f]
     path = forward
-    if not closed and bidirectional:
-        backward, stop_b, _ = ctx.run(q0, -t0, max_steps)
+    if not closed and options.bidirectional:
+        backward, stop_b, _ = tracer.run(q0, -t0)
         path = backward[::-1] + forward[1:]
         stops = [stop_b, stop_f]
     Q = np.array(path)
     arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(Q, axis=0), axis=1))])
-    pos_drift, rot_drift = _drift(robot, Q, goal, frame, task)
-    return SelfMotion(Q, arc, goal, frame, task, closed, tuple(stops), pos_drift, rot_drift)
+    pos_drift, rot_drift = tracer.drift(Q)
+    held = tracer.held
+    return SelfMotion(
+        Q, arc, held.goal, frame, held.task, closed, tuple(stops), pos_drift, rot_drift
+    )
 
 
-def _null_basis(robot, q, frame, task, tangent) -> np.ndarray:
-    if tangent is not None:
-        v = np.asarray(tangent(q), dtype=float)
+class _Tracer:
+    """One self-motion trace: the held start pose, the settings, and the predictor–corrector
+    steps."""
+
+    def __init__(self, held: HeldTask, options: TraceSettings) -> None:
+        self.held, self.options = held, options
+        # Revolute angles of q: compared modulo 2π when the limits do not hold them.
+        self.angles = held.robot.joint_space.angle_q
+
+    def basis(self, q: np.ndarray) -> np.ndarray:
+        """An orthonormal basis of the null space at ``q`` (columns; none at a singularity)."""
+        nv = self.held.robot.nv
+        if self.options.tangent is None:
+            return null_space(self.held.jacobian(q))
+        v = np.asarray(self.options.tangent(q), dtype=float)
         v = v.reshape(-1, 1) if v.ndim == 1 else v
         # Orthonormalise the given vectors; a zero vector (a singularity) gives no basis.
         if not np.all(np.isfinite(v)) or np.linalg.norm(v) < 1e-300:
-            return np.zeros((robot.nv, 0))
+            return np.zeros((nv, 0))
         Qb, r = np.linalg.qr(v)
-        keep = np.abs(np.diag(r)) > _RCOND * np.abs(r).max()
+        keep = np.abs(np.diag(r)) > RCOND * np.abs(r).max()
         return Qb[:, keep]
-    return null_space(robot.task_jacobian(q, frame, task))
 
-
-@dataclass(frozen=True)
-class _TraceContext:
-    robot: Robot
-    frame: str
-    task: str
-    goal: np.ndarray
-    tangent: Callable | None
-    step: float
-    tol: float
-    respect_limits: bool
-    revolute: np.ndarray
+    def first_direction(self, q0: np.ndarray) -> np.ndarray:
+        held, robot = self.held, self.held.robot
+        basis = self.basis(q0)
+        if basis.shape[1] == 0:
+            raise RedundancyError(
+                f"{robot.name}: frame {held.frame!r} has no null space for task {held.task!r} "
+                f"at q0 ({robot.nv} joints for {task_dimension(held.task)} task rows); it is "
+                "not redundant"
+            )
+        if self.options.direction is None:
+            t0 = basis[:, 0]
+            return t0 * (1.0 if t0[np.argmax(np.abs(t0))] > 0 else -1.0)
+        d = np.asarray(self.options.direction, dtype=float).reshape(-1)
+        if d.shape != (robot.nv,):
+            raise RedundancyError(f"direction must have {robot.nv} entries, got {d.size}")
+        return basis @ (basis.T @ d)
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> float:
         d = a - b
-        if not self.respect_limits:
-            d = np.where(self.revolute, (d + math.pi) % _TWO_PI - math.pi, d)
+        if not self.options.respect_limits:
+            d = np.where(self.angles, np.remainder(d + math.pi, math.tau) - math.pi, d)
         return float(np.linalg.norm(d))
 
-    def run(self, q0: np.ndarray, t0: np.ndarray, max_steps: int):
-        robot = self.robot
-        lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    def run(self, q0: np.ndarray, t0: np.ndarray) -> tuple[list[np.ndarray], str, bool]:
+        """Trace from ``q0`` along ``t0``: the path, why it stopped, and whether it closed."""
+        h0 = self.options.step
         path = [q0.copy()]
         q, t_prev = q0.copy(), t0 / np.linalg.norm(t0)
         farthest = 0.0
-        for _ in range(max_steps):
-            basis = _null_basis(robot, q, self.frame, self.task, self.tangent)
-            if basis.shape[1] == 0:
-                return path, "singular: the null space vanished", False
-            t = basis @ (basis.T @ t_prev)
-            norm = float(np.linalg.norm(t))
-            if norm < 1e-6:
-                return path, "singular: the null space turned away from the trace", False
-            t /= norm
-            h = self.step
-            while True:
-                q_pred = pin.integrate(robot.model, q, h * t)
-                q_new, err = project_onto_task(
-                    robot, q_pred, self.goal, self.frame, self.task, tol=self.tol
-                )
-                # Accept a converged correction that stays close to the predictor: a large
-                # correction means the step jumped to another sheet of the manifold.
-                if err <= self.tol and np.linalg.norm(q_new - q_pred) <= 0.25 * h:
-                    break
-                h *= 0.5
-                if h < self.step / 1024:
-                    return path, f"singular: no converged step (task error {err:.3g})", False
-            if self.respect_limits:
-                bad = (q_new < lo) | (q_new > hi)
-                if bad.any():
-                    names = robot.q_names
-                    which = ", ".join(
-                        f"{names[i]}={q_new[i]:.6g} not in [{lo[i]:.6g}, {hi[i]:.6g}]"
-                        for i in np.flatnonzero(bad)
-                    )
-                    return path, f"joint limit: {which}", False
+        for _ in range(self.options.max_steps):
+            q_new, why = self.advance(q, t_prev)
+            if why:
+                return path, why, False
             secant = q_new - q
             t_prev = secant / np.linalg.norm(secant)
             q = q_new
             path.append(q.copy())
             d0 = self.distance(q, q0)
             farthest = max(farthest, d0)
-            if farthest > 4.0 * self.step and d0 < 0.75 * self.step:
+            if farthest > 4.0 * h0 and d0 < 0.75 * h0:
                 return path, "closed loop", True
         return path, "max steps", False
 
+    def advance(self, q: np.ndarray, t_prev: np.ndarray) -> tuple[np.ndarray, str]:
+        """The next point of the trace after ``q``, or ``q`` and why the trace ends there."""
+        t, why = self.tangent(q, t_prev)
+        if t is None:
+            return q, why
+        q_new, why = self.corrected(q, t)
+        return q_new, why or self.limit_stop(q_new)
 
-def _drift(robot: Robot, Q: np.ndarray, goal: np.ndarray, frame: str, task: str):
-    rows = TASKS[task]
-    pos_rows = [r for r in rows if r < 3]
-    pos, rot = 0.0, 0.0
-    for q in Q:
-        T = robot.fk(q, frame)
-        pos = max(pos, float(np.linalg.norm((T[:3, 3] - goal[:3, 3])[pos_rows])))
-        if task == "full":
-            rot = max(rot, float(np.linalg.norm(pin.log3(goal[:3, :3].T @ T[:3, :3]))))
-        elif task == "planar_pose":
-            d = math.atan2(T[1, 0], T[0, 0]) - math.atan2(goal[1, 0], goal[0, 0])
-            rot = max(rot, abs((d + math.pi) % _TWO_PI - math.pi))
-    return pos, rot
+    def tangent(self, q: np.ndarray, t_prev: np.ndarray) -> tuple[np.ndarray | None, str]:
+        """The unit null vector continuing ``t_prev``, or ``None`` and why there is none."""
+        basis = self.basis(q)
+        if basis.shape[1] == 0:
+            return None, "singular: the null space vanished"
+        t = basis @ (basis.T @ t_prev)
+        norm = float(np.linalg.norm(t))
+        if norm < 1e-6:
+            return None, "singular: the null space turned away from the trace"
+        return t / norm, ""
 
-
-def ascend_self_motion(
-    robot: Robot,
-    q: np.ndarray,
-    goal: np.ndarray,
-    objective: Callable[[np.ndarray], float],
-    gradient: Callable[[np.ndarray], np.ndarray],
-    frame: str | None = None,
-    task: str = "planar",
-    *,
-    joints: Sequence[int] | None = None,
-    max_step: float = 0.1,
-    max_iterations: int = 100,
-    tol: float = 1e-10,
-    task_tol: float = 1e-12,
-) -> tuple[np.ndarray, int]:
-    """Maximise ``objective`` along the self-motion of ``goal`` (Eqs. 3.23–3.24 with ẋ = 0).
-
-    Each iteration moves along the null-space projection of the gradient, κ = (I − J⁺J) ∂p/∂θ
-    (Eq. 3.24), with a Barzilai–Borwein step length (a secant estimate of the curvature of p
-    along the manifold, capped at ``max_step``), re-projects onto the goal by Gauss–Newton and
-    halves the step if p decreased. It stops when a step moves less than ``tol`` [rad].
-
-    Args:
-        robot: the model.
-        q: a configuration meeting ``goal`` (``nq``).
-        goal: the pose held fixed ``T_world_frame`` (4×4).
-        objective: p(q), to maximise.
-        gradient: ∂p/∂q (``nv``).
-        frame, task: the frame and rows held fixed.
-        joints: velocity indices of the joints allowed to move (all if ``None``).
-        max_step: largest joint step per iteration [rad].
-        max_iterations: iteration cap.
-        tol: stop when the accepted step is shorter than this [rad].
-        task_tol: Gauss–Newton tolerance [m, rad].
-
-    Returns:
-        ``(q, iterations)``: the (locally) optimal configuration on the self-motion.
-    """
-    _check_task(task)
-    cols = _columns(robot, joints)
-    q, _ = project_onto_task(robot, q, goal, frame, task, joints=cols, tol=task_tol)
-    p = objective(q)
-    g_prev = x_prev = None
-    length = max_step
-    for it in range(1, max_iterations + 1):
-        N = null_space(robot.task_jacobian(q, frame, task)[:, cols])
-        if N.shape[1] == 0:
-            return q, it - 1
-        g = N @ (N.T @ np.asarray(gradient(q), dtype=float)[cols])
-        gnorm = float(np.linalg.norm(g))
-        if gnorm == 0.0:
-            return q, it - 1
-        if g_prev is not None:
-            s, y = q[cols] - x_prev, g - g_prev
-            sy = float(s @ y)
-            # For an ascent, y·s < 0 where p is concave: BB length |s|² / |s·y| along g.
-            length = float(s @ s) / -sy * gnorm if sy < 0 else 2.0 * length
-        length = min(length, max_step)
+    def corrected(self, q: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, str]:
+        """The predictor q ⊕ h t projected back onto the goal, the step h halved until the
+        correction converges close to the predictor; or why no step converged."""
+        model, tol = self.held.robot.model, self.options.tol
+        h = self.options.step
         while True:
-            q_try, err = project_onto_task(
-                robot,
-                _step(robot, q, cols, g * (length / gnorm)),
-                goal,
-                frame,
-                task,
-                joints=cols,
-                tol=task_tol,
-            )
-            p_try = objective(q_try)
-            if err <= task_tol and p_try >= p - 1e-15 * abs(p):
-                break
-            length *= 0.5
-            if length < tol:
-                return q, it
-        g_prev, x_prev = g, q[cols].copy()
-        moved = float(np.linalg.norm(q_try[cols] - q[cols]))
-        q, p = q_try, p_try
-        if moved < tol:
-            return q, it
-    return q, max_iterations
+            q_pred = pin.integrate(model, q, h * t)
+            q_new, err = self.held.project(q_pred, tol)
+            # Accept a converged correction that stays close to the predictor: a large
+            # correction means the step jumped to another sheet of the manifold.
+            if err <= tol and np.linalg.norm(q_new - q_pred) <= 0.25 * h:
+                return q_new, ""
+            h *= 0.5
+            if h < self.options.step / 1024:
+                return q, f"singular: no converged step (task error {err:.3g})"
+
+    def limit_stop(self, q: np.ndarray) -> str:
+        """Why ``q`` ends the trace at a joint limit, or ``""``."""
+        if not self.options.respect_limits:
+            return ""
+        robot = self.held.robot
+        lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+        bad = (q < lo) | (q > hi)
+        if not bad.any():
+            return ""
+        names = robot.q_names
+        which = ", ".join(
+            f"{names[i]}={q[i]:.6g} not in [{lo[i]:.6g}, {hi[i]:.6g}]" for i in np.flatnonzero(bad)
+        )
+        return f"joint limit: {which}"
+
+    def drift(self, Q: np.ndarray) -> tuple[float, float]:
+        """Largest position [m] and orientation [rad] errors from the goal over ``Q``."""
+        # The task's position rows come first (see kinframe.tasks); the rest are angles.
+        n_pos = sum(row < 3 for row in TASKS[self.held.task])
+        errors = np.array([self.held.error(q) for q in Q])
+        pos = float(np.max(np.linalg.norm(errors[:, :n_pos], axis=1)))
+        rot = float(np.max(np.linalg.norm(errors[:, n_pos:], axis=1)))
+        return pos, rot

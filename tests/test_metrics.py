@@ -344,7 +344,7 @@ def test_the_bracket_hessian_is_pinocchios_where_pinocchio_has_one(name, floatin
     H = pin.getJointKinematicHessian(model, data, jid, pin.WORLD)
     nv = model.nv
     expected = np.transpose(H.ravel(order="K").reshape(nv, nv, 6), (0, 2, 1))
-    np.testing.assert_allclose(_world_hessian(model, data, jid), expected, atol=1e-14)
+    np.testing.assert_allclose(_world_hessian(robot.chain(None), data), expected, atol=1e-14)
 
 
 def _bundled_names():

@@ -14,7 +14,7 @@ from kinframe.controllers.base import (
     task_error,
 )
 from kinframe.controllers.inverse_jacobian import InverseJacobianController
-from kinframe.controllers.loop import track
+from kinframe.controllers.loop import Tracking, track
 from kinframe.controllers.nullspace import (
     CustomObjective,
     JointLimitDistance,
@@ -39,6 +39,7 @@ __all__ = [
     "PseudoinverseController",
     "SRInverseController",
     "SingularityError",
+    "Tracking",
     "pseudoinverse",
     "sr_inverse",
     "task_coordinates",

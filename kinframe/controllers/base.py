@@ -1,4 +1,4 @@
-"""The interface every resolved-rate controller shares, and the task coordinates it works in.
+"""The interface every resolved-rate controller shares.
 
 A resolved-rate controller maps a desired endpoint velocity ẋ (the rows of
 :meth:`kinframe.Robot.task_jacobian`: world-aligned axes, velocity of the frame origin) and the
@@ -6,17 +6,9 @@ current configuration q to joint velocities θ̇ (section 3.6). Controllers comp
 never integrate, clip or send anything to hardware; :func:`kinframe.controllers.loop.track`
 closes the loop in simulation.
 
-Task coordinates x (what ``x_des`` and the recorded endpoint path contain), per task:
-
-* ``"position"``: the frame origin p = (x, y, z) [m], world frame;
-* ``"planar"``: (x, y) [m];
-* ``"planar_pose"``: (x, y, φ) with φ = atan2(R₁₀, R₀₀) [rad], the rotation about world z;
-* ``"full"``: (p, r) with r = log3(R) the rotation vector [rad] of the frame in the world
-  (a 4×4 pose is accepted as ``x_des`` too).
-
-The task error x_des ⊖ x has the same rows as ẋ: position differences, the wrapped angle
-difference for φ, and log3(R_des Rᵀ) — the world-frame rotation vector that turns R into
-R_des — for the full task, so K·(x_des ⊖ x) is a valid velocity command.
+Task coordinates x (what ``x_des`` and the recorded endpoint path contain) and the task error
+x_des ⊖ x, which has the same rows as ẋ so that K·(x_des ⊖ x) is a valid velocity command, are
+those of :mod:`kinframe.tasks` (re-exported here).
 """
 
 from __future__ import annotations
@@ -26,11 +18,10 @@ from abc import ABC, abstractmethod
 from typing import NamedTuple
 
 import numpy as np
-import pinocchio as pin
 
 from kinframe.exceptions import KinframeError
-from kinframe.metrics import resolve_task
-from kinframe.robot import TASKS, Robot
+from kinframe.robot import Robot
+from kinframe.tasks import resolve_task, task_coordinates, task_dimension, task_error
 
 __all__ = [
     "Controller",
@@ -66,65 +57,6 @@ class SingularityError(KinframeError):
         )
 
 
-def task_dimension(task: str) -> int:
-    """Number of task rows (2, 3 or 6)."""
-    return len(TASKS[task])
-
-
-def task_coordinates(
-    robot: Robot, q: np.ndarray, frame: str | None = None, task: str | None = None
-) -> np.ndarray:
-    """The task coordinates x(q) of ``frame`` (see the module docstring)."""
-    task = resolve_task(robot, task)
-    T = robot.fk(q, frame)
-    p = T[:3, 3]
-    if task == "position":
-        return p.copy()
-    if task == "planar":
-        return p[:2].copy()
-    if task == "planar_pose":
-        return np.array([p[0], p[1], math.atan2(T[1, 0], T[0, 0])])
-    return np.concatenate([p, pin.log3(T[:3, :3])])
-
-
-def _desired(x_des: np.ndarray, task: str) -> tuple[np.ndarray, np.ndarray | None]:
-    """Desired coordinates as (vector, rotation or None), validated for ``task``."""
-    arr = np.asarray(x_des, dtype=float)
-    if task == "full" and arr.shape == (4, 4):
-        return np.concatenate([arr[:3, 3], pin.log3(arr[:3, :3])]), arr[:3, :3]
-    d = task_dimension(task)
-    arr = arr.reshape(-1)
-    if arr.shape != (d,) or not np.all(np.isfinite(arr)):
-        raise ControllerError(
-            f"a desired {task!r} task point has {d} finite coordinates, got {arr.shape[0]}"
-        )
-    return arr, (pin.exp3(arr[3:]) if task == "full" else None)
-
-
-def task_error(
-    robot: Robot,
-    q: np.ndarray,
-    x_des: np.ndarray,
-    frame: str | None = None,
-    task: str | None = None,
-) -> np.ndarray:
-    """x_des ⊖ x(q): the task error in velocity rows (see the module docstring).
-
-    Args:
-        robot, q, frame, task: the robot, configuration [rad, m], frame and task.
-        x_des: desired task coordinates (d,), or a 4×4 world pose for the full task.
-    """
-    task = resolve_task(robot, task)
-    desired, R_des = _desired(x_des, task)
-    if task == "full":
-        T = robot.fk(q, frame)
-        return np.concatenate([desired[:3] - T[:3, 3], pin.log3(R_des @ T[:3, :3].T)])
-    error = desired - task_coordinates(robot, q, frame, task)
-    if task == "planar_pose":
-        error[2] = math.remainder(error[2], 2.0 * math.pi)
-    return error
-
-
 class Controller(ABC):
     """A velocity-level resolved-rate controller: (q, ẋ) ↦ θ̇.
 
@@ -140,7 +72,7 @@ class Controller(ABC):
     def __init__(self, feedback_gain: float = 0.0):
         self.feedback_gain = require_non_negative("feedback_gain", feedback_gain)
 
-    def compute(
+    def compute(  # noqa: PLR0913  Robot.task_jacobian's (robot, q, frame, task) plus ẋ and x_des
         self,
         robot: Robot,
         q: np.ndarray,
@@ -160,7 +92,8 @@ class Controller(ABC):
             frame: the controlled frame (the robot's default if ``None``).
             task: ``"full"``, ``"position"``, ``"planar"`` or ``"planar_pose"`` (the robot's
                 default task if ``None``).
-            x_des: desired task coordinates at this instant, for position feedback.
+            x_des: the desired task point at this instant, for position feedback: task
+                coordinates (d,) or a 4×4 world pose (see :func:`kinframe.tasks.task_error`).
         """
         task = resolve_task(robot, task)
         q = robot.check_q(q)

@@ -8,25 +8,45 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from kinframe.controllers.base import (
-    Controller,
-    ControllerError,
-    task_coordinates,
-    task_dimension,
-    task_error,
-)
-from kinframe.metrics import manipulability, resolve_task, singular_values
+from kinframe.controllers.base import Controller, ControllerError
+from kinframe.metrics import manipulability, singular_values
 from kinframe.robot import Robot
+from kinframe.tasks import resolve_task, task_coordinates, task_dimension, task_error
 from kinframe.trajectory import Trajectory
 
-__all__ = ["CartesianPath", "track"]
+__all__ = ["CartesianPath", "Tracking", "track"]
 
 #: A Cartesian path: time t [s] ↦ (x_des(t), ẋ_des(t)) in task coordinates and velocity rows.
 CartesianPath = Callable[[float], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class Tracking:
+    """How :func:`track` samples the path and steps the configuration (validated once).
+
+    Attributes:
+        dt: time step [s] (> 0).
+        duration: length [s] of a callable path (required then; ignored for waypoints).
+        frame: the controlled frame (the robot's default if ``None``).
+        task: the task space (the robot's default task if ``None``).
+        clip_to_limits: clip each new configuration into the joint limits.
+    """
+
+    dt: float
+    duration: float | None = None
+    frame: str | None = None
+    task: str | None = None
+    clip_to_limits: bool = True
+
+    def __post_init__(self) -> None:
+        if not (self.dt > 0 and math.isfinite(self.dt)):
+            raise ControllerError(f"dt must be a positive time step [s], got {self.dt}")
 
 
 def track(
@@ -35,11 +55,7 @@ def track(
     path: CartesianPath | np.ndarray,
     *,
     q0: np.ndarray,
-    dt: float,
-    frame: str | None = None,
-    task: str | None = None,
-    duration: float | None = None,
-    clip_to_limits: bool = True,
+    **settings: Any,
 ) -> Trajectory:
     """Integrate ``controller`` along ``path`` from ``q0`` with a fixed step ``dt``.
 
@@ -54,22 +70,19 @@ def track(
             waypoints, one per step: then ẋ_des = (x_{k+1} − x_k)/dt (0 at the last one), so
             the waypoint polygon is followed exactly by a perfect controller.
         q0: initial configuration (``nq``) [rad, m].
-        dt: time step [s].
-        frame: the controlled frame (the robot's default if ``None``).
-        task: the task space (the robot's default task if ``None``).
-        duration: length [s] of a callable path (required then; ignored for waypoints).
-        clip_to_limits: clip each new configuration into the joint limits.
+        settings: ``dt`` (required), ``duration``, ``frame``, ``task``, ``clip_to_limits``
+            (see :class:`Tracking`).
 
     Returns:
         A :class:`~kinframe.trajectory.Trajectory` with metrics ``"tracking_error"``
         (‖x_des ⊖ x‖), ``"manipulability"``, ``"sigma_min"`` of the task Jacobian and
         ``"joint_speed"`` (‖θ̇_k‖ [rad/s]).
     """
-    task = resolve_task(robot, task)
-    frame = frame or robot.default_frame
-    if not (dt > 0 and math.isfinite(dt)):
-        raise ControllerError(f"dt must be a positive time step [s], got {dt}")
-    samples = _samples(path, dt, duration, task_dimension(task))
+    options = Tracking(**settings)
+    task = resolve_task(robot, options.task)
+    frame = options.frame or robot.default_frame
+    dt = options.dt
+    samples = _samples(path, dt, options.duration, task_dimension(task))
     q = robot.check_q(q0)
     n = len(samples)
     t = np.arange(n) * dt
@@ -90,7 +103,7 @@ def track(
         speed[k] = np.linalg.norm(qdot)
         if k + 1 < n:
             q = pin.integrate(robot.model, q, qdot * dt)
-            if clip_to_limits:
+            if options.clip_to_limits:
                 q = robot.clip(q)
     metrics["joint_speed"] = speed
     return Trajectory(

@@ -14,7 +14,6 @@ internal motion — it lies in the null space of J, so it leaves the endpoint ve
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 
@@ -77,14 +76,11 @@ class JointLimitDistance(Objective):
 
     def _ranges(self, robot: Robot) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
-        iq, iv = [], []
-        for joint in list(robot.model.joints)[1:]:
-            if joint.nq == 1 and joint.nv == 1:
-                a, b = lo[joint.idx_q], hi[joint.idx_q]
-                if math.isfinite(a) and math.isfinite(b) and b > a:
-                    iq.append(joint.idx_q)
-                    iv.append(joint.idx_v)
-        iq, iv = np.array(iq, dtype=int), np.array(iv, dtype=int)
+        scalar = [j for j in robot.joint_space.independent if j.kind in ("revolute", "prismatic")]
+        iq = np.array([j.idx_q for j in scalar], dtype=int)
+        iv = np.array([j.idx_v for j in scalar], dtype=int)
+        ranged = np.isfinite(lo[iq]) & np.isfinite(hi[iq]) & (hi[iq] > lo[iq])
+        iq, iv = iq[ranged], iv[ranged]
         return iq, iv, 0.5 * (lo[iq] + hi[iq]), hi[iq] - lo[iq]
 
     def value(self, robot, q, frame, task):

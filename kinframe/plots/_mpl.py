@@ -7,6 +7,7 @@ renderer, so no display is needed.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -56,27 +57,40 @@ def chain_points(robot: Robot, q: np.ndarray, frame: str | None = None) -> np.nd
     Read from Pinocchio's joint placements (``data.oMi``), for drawing an arm as a polyline.
     """
     model, data = robot.model, robot.data
-    fid = robot.frame_id(frame)
-    # The joints that move the frame, base outward: model.supports minus the world (0).
-    chain = list(model.supports[model.frames[fid].parentJoint])[1:]
+    chain = robot.chain(frame)
     pin.framesForwardKinematics(model, data, robot.check_q(q))
-    points = [data.oMi[j].translation.copy() for j in chain]
-    points.append(data.oMf[fid].translation.copy())
+    points = [data.oMi[j].translation.copy() for j in chain.joint_ids]
+    points.append(data.oMf[chain.frame_id].translation.copy())
     return np.array(points)
 
 
-def draw_arm(
-    ax,
-    points: np.ndarray,
-    color,
-    *,
-    label: str | None = None,
-    lw: float = 3.0,
-    alpha: float = 1.0,
-    joints: bool = True,
-    zorder: int = 3,
-) -> None:
-    """Draw a planar arm: links as thick lines, joints as circles, the end point as a dot."""
+@dataclass(frozen=True)
+class ArmStyle:
+    """How :func:`draw_arm` draws an arm.
+
+    Attributes:
+        label: legend label of the links (none if ``None``).
+        lw: link line width [pt] (the joint circles scale with it).
+        alpha: opacity.
+        joints: draw the joints as circles.
+        zorder: drawing order of the links (the joints sit one above).
+    """
+
+    label: str | None = None
+    lw: float = 3.0
+    alpha: float = 1.0
+    joints: bool = True
+    zorder: int = 3
+
+
+def draw_arm(ax, points: np.ndarray, color, **style: Any) -> None:
+    """Draw a planar arm: links as thick lines, joints as circles, the end point as a dot.
+
+    ``style``: the fields of :class:`ArmStyle` (``label``, ``lw``, ``alpha``, ``joints``,
+    ``zorder``).
+    """
+    look = ArmStyle(**style)
+    lw, alpha, zorder = look.lw, look.alpha, look.zorder
     xy = np.asarray(points)[:, :2]
     ax.plot(
         xy[:, 0],
@@ -85,11 +99,11 @@ def draw_arm(
         color=color,
         lw=lw,
         alpha=alpha,
-        label=label,
+        label=look.label,
         solid_capstyle="round",
         zorder=zorder,
     )
-    if joints:
+    if look.joints:
         ax.plot(
             xy[:-1, 0],
             xy[:-1, 1],
@@ -106,5 +120,5 @@ def draw_arm(
 
 def circle(radius: float, centre: Sequence[float] = (0.0, 0.0), n: int = 361) -> np.ndarray:
     """Points (n, 2) of a circle [m], for reference curves."""
-    t = np.linspace(0.0, 2.0 * np.pi, n)
+    t = np.linspace(0.0, math.tau, n)
     return np.column_stack([centre[0] + radius * np.cos(t), centre[1] + radius * np.sin(t)])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from kinframe.metrics import force_ellipsoid, jjt_eigen, velocity_ellipsoid
@@ -26,16 +28,16 @@ def figure_3_11(
     """
     del samples, seed  # a single posture: nothing is sampled
     robot = load_robot("planar_2r")
-    q = np.asarray(q, dtype=float)
-    J = robot.planar_jacobian(q)
+    theta = np.asarray(q, dtype=float)
+    J = robot.planar_jacobian(theta)
     e, E = jjt_eigen(J)
     vel, force = velocity_ellipsoid(J), force_ellipsoid(J)
-    points = chain_points(robot, q)
+    points = chain_points(robot, theta)
     tip = points[-1, :2]
     fig = new_figure(7.5, 6.6)
     ax = fig.subplots()
     draw_arm(ax, points, "0.2", lw=4, label="2R arm, θ = (π/4, π/2)")
-    t = np.linspace(0, 2 * np.pi, 361)
+    t = np.linspace(0.0, math.tau, 361)
     colours = ("tab:blue", "tab:red")
     for ell, style, name in ((vel, "-", "velocity"), (force, "--", "force")):
         curve = tip + (ell.axes @ (ell.radii[:, None] * np.vstack([np.cos(t), np.sin(t)]))).T
@@ -64,5 +66,12 @@ def figure_3_11(
     ax.set_ylabel("y [m]")
     ax.legend(loc="upper left", fontsize=9)
     ax.set_title("Figure 3.11 — velocity ellipse of the 2R arm from J Jᵀ (l1 = l2 = 1 m)")
-    data = {"q": q, "J": J, "eigenvalues": e, "eigenvectors": E, "velocity": vel, "force": force}
+    data = {
+        "q": theta,
+        "J": J,
+        "eigenvalues": e,
+        "eigenvectors": E,
+        "velocity": vel,
+        "force": force,
+    }
     return Plot("fig3.11", fig, data)

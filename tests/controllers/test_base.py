@@ -14,6 +14,7 @@ from kinframe.controllers import (
     task_coordinates,
     task_error,
 )
+from kinframe.tasks import TaskError
 from kinframe.transforms import rotz
 
 
@@ -73,7 +74,7 @@ def test_wrong_sizes_and_gains_are_refused(planar_3r):
     controller = PseudoinverseController()
     with pytest.raises(ControllerError, match="2 finite components"):
         controller(planar_3r, [0.1, 0.2, 0.3], [1.0, 0.0, 0.0])
-    with pytest.raises(ControllerError, match="2 finite coordinates"):
+    with pytest.raises(TaskError, match="2 finite coordinates"):
         task_error(planar_3r, [0.1, 0.2, 0.3], [1.0, 0.0, 0.0])
     with pytest.raises(ControllerError, match="feedback_gain"):
         PseudoinverseController(feedback_gain=-1.0)
