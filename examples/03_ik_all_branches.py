@@ -19,8 +19,8 @@ Run: python examples/03_ik_all_branches.py
 import numpy as np
 
 import kinframe
-from kinframe.ik import Target, closed_form_solver, solve_ik
-from kinframe.ik.analytic import gripper_pitch_roll, two_link_ik
+from kinframe.ik import closed_form_solver, solve_ik
+from kinframe.ik.analytic import gripper_pitch_roll, rhino_target, two_link_ik
 from kinframe.transforms import rotx
 
 
@@ -60,13 +60,12 @@ def main() -> None:
         result = solve_ik(arm, goal, method="analytic")
         print(
             f"  {what}: {len(result.solutions)} solution(s)"
-            + (f" — {result.reason}" if result.reason else "")
+            + (f" — {result.message}" if result.reason else "")
         )
         show(result, arm, goal)
-        if "family" in result.details:
+        if result.family:
             print(
-                f"    a sample of {len(result.details['family'])} configurations of the family "
-                f"is in details['family']"
+                f"    a sample of {len(result.family)} configurations of the family (result.family)"
             )
 
     # -- The Rhino XR (homework 9) ----------------------------------------------------------------
@@ -74,7 +73,7 @@ def main() -> None:
     q_demo = np.array([0.6, -1.7, 0.9, -1.7, 1.1, 0.0])  # waist … wrist roll [rad], gripper [m]
     position = rhino.position(q_demo)
     pitch, roll = gripper_pitch_roll(rhino, q_demo)
-    result = solve_ik(rhino, Target(position, pitch=pitch, roll=roll))
+    result = solve_ik(rhino, rhino_target(position, pitch, roll))
     print(
         f"\nRhino XR, tool at {position} m, pitch {pitch:.4f} rad, roll {roll:.4f} rad: "
         f"{len(result.solutions)} branches ({result.method})"
@@ -83,7 +82,7 @@ def main() -> None:
     # Five joints cannot reach every orientation: tilt the approach axis out of the arm's plane.
     tilted = rhino.fk(q_demo) @ rotx(0.2)
     result = solve_ik(rhino, tilted)
-    print(f"  tilted pose: {result.reason.split(';')[0]}")
+    print(f"  tilted pose: {result.message}")
     print(
         f"  {len(result.details['nearest'])} solutions reach the nearest orientation "
         "(details['nearest'])"

@@ -59,7 +59,7 @@ def main() -> None:
         except VergenceError as exc:
             print(f"Φ = {angles}: VergenceError: {exc}")
     far = look_and_touch(roger, point_to_eyes(roger, [1.6, 0.0]), "left")
-    print(f"X = (1.6, 0) m with the left arm: {far.reason}")
+    print(f"X = (1.6, 0) m with the left arm: {far.message}")
 
 
 if __name__ == "__main__":

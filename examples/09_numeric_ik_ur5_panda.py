@@ -36,7 +36,7 @@ def main() -> None:
         result = solve_ik(ur5, goal, method=method, **DETERMINISTIC)
         check = np.abs(ur5.fk(result.q) - goal).max()
         print(
-            f"  {method:4s}: {result.iterations:3d} iterations, {result.details['restarts']} "
+            f"  {method:4s}: {result.iterations:3d} iterations, {result.restarts} "
             f"restarts, errors {result.position_error:.1e} m / {result.orientation_error:.1e} "
             f"rad, FK check {check:.1e}, q = {result.q}"
         )
@@ -45,7 +45,7 @@ def main() -> None:
     several = solve_ik(ur5, goal, method="dls", n_solutions=8, restarts=60, **DETERMINISTIC)
     print(
         f"  restarts found {len(several.solutions)} distinct solutions in "
-        f"{several.details['restarts']} restarts ({several.iterations} iterations)"
+        f"{several.restarts} restarts ({several.iterations} iterations)"
     )
     if closed_form_solver(ur5) is not None:
         exact = solve_ik(ur5, goal, method="analytic").solutions
@@ -58,7 +58,7 @@ def main() -> None:
             f"  each matches one of the {len(exact)} closed-form solutions to {max(gaps):.1e} rad"
         )
     far = solve_ik(ur5, Target([2.0, 0.0, 0.3]), method="dls", **DETERMINISTIC)
-    print(f"  goal (2, 0, 0.3) m: {far.reason}")
+    print(f"  goal (2, 0, 0.3) m: {far.message}")
 
     # -- Panda: a redundant arm and its null space ------------------------------------------------
     panda = kinframe.load_robot(

@@ -25,8 +25,8 @@ import numpy as np
 import kinframe
 from kinframe.controllers import PseudoinverseController, track
 from kinframe.exceptions import MissingExtraError
-from kinframe.ik import Target, solve_ik
-from kinframe.ik.analytic import gripper_pitch_roll
+from kinframe.ik import solve_ik
+from kinframe.ik.analytic import gripper_pitch_roll, rhino_target
 from kinframe.metrics import conditioning
 
 
@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     # Everything shown is computed first: the viewer only draws.
     velocity = conditioning(rhino, q).velocity  # the Rhino's default task: tool position
     pitch, roll = gripper_pitch_roll(rhino, q)
-    target = Target(rhino.position(q), pitch=pitch, roll=roll)
+    target = rhino_target(rhino.position(q), pitch, roll)
     branches = solve_ik(rhino, target)
     centre = rhino.position(q)
 

@@ -153,7 +153,7 @@ def test_ik_to_fk_generated_targets_passes_an_independent_fk_check(corpus_case):
         T = robot.fk(q_goal, frame).copy()
         target = T if full_pose else T[:3, 3]
         result = kinframe.solve_ik(robot, target, frame)
-        assert result.solutions, f"{corpus_case.id}: {result.reason}"
+        assert result.solutions, f"{corpus_case.id}: {result.message}"
         for q in result.solutions[:4]:
             assert robot.within_limits(q, tol=1e-7), robot.limit_violations(q)
             pin.framesForwardKinematics(model, data, robot.check_q(q))

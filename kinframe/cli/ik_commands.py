@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
 
 import numpy as np
 import pinocchio as pin
 
 from kinframe.cli._format import (
     add_json_flag,
-    cli_terms,
     fmt_matrix,
     fmt_values,
     fmt_vector,
@@ -29,7 +32,10 @@ from kinframe.cli.robot_options import (
     robot_from_args,
 )
 from kinframe.exceptions import KinframeError, UnreachableTargetError
-from kinframe.ik import METHODS, Target, solve_ik
+from kinframe.ik import METHODS, IKReason, IKResult, Target, closed_form_solver, solve_ik
+from kinframe.ik.analytic.planar import planar_target
+from kinframe.ik.analytic.rhino import RhinoTarget, RhinoXRSolver, rhino_target
+from kinframe.ik.inputs import IKInput, IKInputError
 from kinframe.robot import TASKS, Robot
 
 
@@ -98,6 +104,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=cmd_metrics)
 
 
+#: How ``kinframe ik`` names the inputs of an IK call in its messages: by its own options.
+OPTION_NAMES: Mapping[IKInput, str] = MappingProxyType(
+    {
+        IKInput.POSITION: "--target",
+        IKInput.ROTATION: "--rpy",
+        IKInput.PHI: "--rpy YAW",
+        IKInput.PITCH: "--pitch",
+        IKInput.NUMERIC_METHOD: "--method dls (or sr, pinv)",
+    }
+)
+
+
 def _angle(text: str) -> float:
     try:
         return parse_number(text, "angle")
@@ -105,109 +123,190 @@ def _angle(text: str) -> float:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
-def build_target(robot: Robot, args: argparse.Namespace) -> Target:
+def build_target(robot: Robot, frame: str, args: argparse.Namespace) -> Target:
+    """The goal of ``--target`` with ``--rpy`` (a planar robot's yaw is its end orientation φ)
+    or the Rhino XR's ``--pitch``/``--roll``."""
     position = parse_numbers(args.target, "--target")
     if len(position) not in (2, 3):
         raise KinframeError(f"--target takes X Y [Z] in metres, got {len(position)} numbers")
     rpy = parse_numbers(args.rpy, "--rpy")
-    if rpy is not None and (args.pitch is not None or args.roll is not None):
+    gripper = args.pitch is not None or args.roll is not None
+    if rpy is not None and gripper:
         raise KinframeError(
             "give the orientation either as --rpy or as the Rhino XR's --pitch/--roll, not both"
         )
+    if gripper:
+        _check_gripper_goal(robot, frame, args.method)
+        return rhino_target(position, args.pitch, args.roll)
     if rpy is None:
-        rotation, phi = None, None
-    elif robot.planar:
+        return Target(np.asarray(position))
+    if robot.planar:
         if len(rpy) == 1:
             rpy = [0.0, 0.0, rpy[0]]
         if len(rpy) != 3 or abs(rpy[0]) > 1e-12 or abs(rpy[1]) > 1e-12:
             raise KinframeError(
                 f"{robot.name} is planar: give --rpy YAW (the end orientation φ) or 0 0 YAW"
             )
-        rotation, phi = None, rpy[2]
-    else:
-        if len(rpy) != 3:
-            raise KinframeError(f"--rpy takes roll pitch yaw [rad], got {len(rpy)} numbers")
-        rotation, phi = Target.from_rpy([0, 0, 0], rpy).rotation, None
-    return Target(
-        np.asarray(position), rotation=rotation, phi=phi, pitch=args.pitch, roll=args.roll
-    )
+        return planar_target(position, rpy[2])
+    if len(rpy) != 3:
+        raise KinframeError(f"--rpy takes roll pitch yaw [rad], got {len(rpy)} numbers")
+    return Target.from_rpy(position, rpy)
+
+
+def _check_gripper_goal(robot: Robot, frame: str, method: str) -> None:
+    """``--pitch``/``--roll`` are the Rhino XR's: refuse them for another robot or solver."""
+    if robot.planar:
+        raise KinframeError(
+            f"{robot.name}: --pitch/--roll describe the Rhino XR gripper; give a planar "
+            "robot's end orientation as --rpy YAW [rad]"
+        )
+    if not isinstance(closed_form_solver(robot, frame), RhinoXRSolver):
+        raise KinframeError(
+            f"{robot.name}: --pitch/--roll describe the Rhino XR gripper; give the orientation "
+            "as --rpy ROLL PITCH YAW [rad]"
+        )
+    if method not in ("auto", "analytic"):
+        raise KinframeError(
+            f"--pitch/--roll goals are solved by the Rhino XR's closed form (--method auto or "
+            f"analytic); with --method {method} give the orientation as --rpy"
+        )
+
+
+@dataclass(frozen=True)
+class _Answer:
+    """What ``kinframe ik`` answers: the solver's result and what the command shows of it.
+
+    Attributes:
+        solutions: the result's solutions, or for a redundant goal the samples of its family.
+        family: the goal is redundant (infinitely many solutions, sampled by ``solutions``).
+        shown: the solutions printed (every one with ``--all``, else the best).
+        checks: the FK pose of ``frame`` at each shown solution.
+        moved: how far a floating base moved for each shown solution (``None`` without one).
+    """
+
+    robot: Robot
+    frame: str
+    target: Target
+    result: IKResult
+    solutions: list[np.ndarray]
+    family: bool
+    shown: list[np.ndarray]
+    checks: list[np.ndarray]
+    moved: list[dict[str, float] | None] | None
 
 
 def cmd_ik(args: argparse.Namespace) -> int:
+    try:
+        return _ik(args)
+    except IKInputError as exc:  # said in this command's terms: its options, not the API's
+        raise KinframeError(exc.render(OPTION_NAMES)) from None
+
+
+def _ik(args: argparse.Namespace) -> int:
     robot = robot_from_args(args)
     frame, how = frame_of(robot, args)
     robot.frame_id(frame)
-    target = build_target(robot, args)
+    target = build_target(robot, frame, args)
     values0 = parse_joint_values(robot, args.q0, "--q0")
     q0 = None if values0 is None else robot.q_from_values(values0)
     # The posture a floating base's motion is measured from: --q0, else where solvers start.
     q_start = robot.neutral() if q0 is None else q0
+    result = _solve(robot, target, frame, q0, args)
+    # A redundant goal (infinitely many solutions): the solver's samples of the family stand in.
+    family = not result.solutions and result.reason is IKReason.SINGULAR and bool(result.family)
+    solutions = list(result.family) if family else list(result.solutions)
+    shown = solutions if args.all else solutions[:1]
+    answer = _Answer(
+        robot,
+        frame,
+        target,
+        result,
+        solutions,
+        family,
+        shown,
+        checks=[robot.fk(q, frame).copy() for q in shown],
+        moved=[base_moved(robot, q_start, q) for q in shown] if robot.base_joint else None,
+    )
+    if args.json:
+        print_json(_answer_json(answer, q_start, args))
+    else:
+        _print_ik(answer, how, args)
+        if args.method == "auto" and result.method not in ("analytic", "subproblem"):
+            _closed_form_hint(robot, frame)
+    if not answer.solutions:
+        raise UnreachableTargetError(
+            f"{robot.name}: target {fmt_vector(target.position, 4)} m has no IK solution: "
+            f"{result.describe(OPTION_NAMES)}",
+            reason=result.reason.value if result.reason else "",
+        )
+    return 0
+
+
+def _solve(
+    robot: Robot, target: Target, frame: str, q0: np.ndarray | None, args: argparse.Namespace
+) -> IKResult:
     if args.family is not None:
         from kinframe.ik import solution_family
 
         if args.family < 2:
             raise KinframeError("--family takes the number of samples, at least 2")
-        result = solution_family(
+        return solution_family(
             robot, target, frame, free_joint=args.free_joint, samples=args.family, q0=q0
         )
-    else:
-        options = {} if args.method in ("auto", "analytic") else {"seed": args.seed}
-        if args.solutions is not None:
-            if args.solutions < 1:
-                raise KinframeError("--solutions takes a positive number of solutions")
-            options = {"seed": args.seed, "n_solutions": args.solutions}
-        result = solve_ik(robot, target, frame, method=args.method, q0=q0, **options)
-    solutions = result.solutions
-    family = not solutions and bool(result.details.get("family"))
-    if family:  # a redundant goal: infinitely many solutions, of which the solver sampled some
-        solutions = [np.asarray(q) for q in result.details["family"]]
-    reachable = bool(solutions)
-    shown = solutions if args.all else solutions[:1]
-    checks = [robot.fk(q, frame).copy() for q in shown]
-    # Solvers answer in Pinocchio's q; the command line answers in joint values.
-    shown_values = [robot.values_from_q(q) for q in shown]
-    moved = [base_moved(robot, q_start, q) for q in shown] if robot.base_joint else None
-    if args.json:
-        print_json(
-            {
-                "robot": robot.name,
-                "frame": frame,
-                "joint_names": robot.value_names,
-                "held": held_json(robot, args),
-                "q0": robot.values_from_q(q_start),
-                "method": result.method,
-                "reachable": reachable,
-                "infinitely_many": family,
-                "reason": cli_terms(result.reason) if result.reason else None,
-                "target": {
-                    "position": target.position,
-                    "rotation": target.rotation,
-                    "phi": target.phi,
-                    "pitch": target.pitch,
-                    "roll": target.roll,
-                },
-                "solutions": shown_values,
-                "solution_count": None if family else len(solutions),
-                "base_moved": moved,
-                "fk_positions": [T[:3, 3] for T in checks],
-                "position_error": result.position_error if result.solutions else None,
-                "orientation_error": result.orientation_error if result.solutions else None,
-                "details": {k: v for k, v in result.details.items() if k in _DETAILS},
-                **_family_json(result),
-                "iterations": result.iterations,
-            }
-        )
-    else:
-        _print_ik(robot, frame, target, result, solutions, shown, checks, family, how, moved, args)
-        if args.method == "auto" and result.method not in ("analytic", "subproblem"):
-            _closed_form_hint(robot, frame)
-    if not reachable:
-        raise UnreachableTargetError(
-            f"{robot.name}: target {fmt_vector(target.position, 4)} m has no IK solution: "
-            f"{result.reason}",
-            reason=result.reason or "",
-        )
-    return 0
+    options: dict[str, int] = {} if args.method in ("auto", "analytic") else {"seed": args.seed}
+    if args.solutions is not None:
+        if args.solutions < 1:
+            raise KinframeError("--solutions takes a positive number of solutions")
+        options = {"seed": args.seed, "n_solutions": args.solutions}
+    return solve_ik(robot, target, frame, method=args.method, q0=q0, **options)
+
+
+def _target_json(robot: Robot, target: Target) -> dict:
+    """The goal as the JSON contract has it: a planar robot's orientation as φ, the Rhino
+    XR's as pitch and roll."""
+    rotation, phi = target.rotation, None
+    if robot.planar and rotation is not None:
+        phi = math.atan2(rotation[1, 0], rotation[0, 0])
+        rotation = None
+    pitch, roll = (target.pitch, target.roll) if isinstance(target, RhinoTarget) else (None, None)
+    return {
+        "position": target.position,
+        "rotation": rotation,
+        "phi": phi,
+        "pitch": pitch,
+        "roll": roll,
+    }
+
+
+def _answer_json(answer: _Answer, q_start: np.ndarray, args: argparse.Namespace) -> dict:
+    robot, result = answer.robot, answer.result
+    details = {k: result.details[k] for k in _DETAILS if k in result.details}
+    if result.stop is not None:
+        details.update(restarts=result.restarts, stop=result.stop.value)
+    sweep = result.details.get("sweep")
+    return {
+        "robot": robot.name,
+        "frame": answer.frame,
+        "joint_names": robot.value_names,
+        "held": held_json(robot, args),
+        "q0": robot.values_from_q(q_start),
+        "method": result.method,
+        "reachable": bool(answer.solutions),
+        "infinitely_many": answer.family,
+        "reason": result.describe(OPTION_NAMES) or None,
+        "reason_code": result.reason.name.lower() if result.reason else None,
+        "target": _target_json(robot, answer.target),
+        # Solvers answer in Pinocchio's q; the command line answers in joint values.
+        "solutions": [robot.values_from_q(q) for q in answer.shown],
+        "solution_count": None if answer.family else len(answer.solutions),
+        "base_moved": answer.moved,
+        "fk_positions": [T[:3, 3] for T in answer.checks],
+        "position_error": result.position_error if result.solutions else None,
+        "orientation_error": result.orientation_error if result.solutions else None,
+        "details": details,
+        **({} if sweep is None else {"family": sweep.as_dict()}),
+        "iterations": result.iterations,
+    }
 
 
 def _closed_form_hint(robot, frame: str) -> None:
@@ -229,24 +328,18 @@ def _closed_form_hint(robot, frame: str) -> None:
 
 
 #: Solver details worth printing in JSON (the rest are solver internals).
-_DETAILS = ("orientation_residual", "waist_singular", "restarts", "stop")
+_DETAILS = ("orientation_residual", "waist_singular")
 
 
-def _family_json(result) -> dict:
-    """``--family``: the sweep (free joint; samples requested, found, skipped and why)."""
-    sweep = result.details.get("sweep")
-    return {} if sweep is None else {"family": sweep.as_dict()}
-
-
-def _print_ik(
-    robot, frame, target, result, solutions, shown, checks, family, how, moved, args
-) -> None:
+def _print_ik(answer: _Answer, how: str, args: argparse.Namespace) -> None:
     """The text answer: each solution in joint values against their names, its FK check, and
     how far a floating base moved."""
+    robot, frame, target, result = answer.robot, answer.frame, answer.target, answer.result
+    n = len(answer.solutions)
     count = (
-        f"infinitely many solutions: {cli_terms(result.reason or '')}; a sample of {len(solutions)}"
-        if family
-        else f"{len(solutions)} solution{'s' if len(solutions) != 1 else ''}"
+        f"infinitely many solutions: {result.describe(OPTION_NAMES)}; a sample of {n}"
+        if answer.family
+        else f"{n} solution{'s' if n != 1 else ''}"
     )
     print(
         f"{robot.name}: IK of frame {frame!r}{how} to {fmt_vector(target.position, 4)} m "
@@ -257,29 +350,32 @@ def _print_ik(
         print(f"  {line}")
     if result.details.get("sweep") is not None:  # --family: say what the sweep skipped
         print(f"  family: {result.details['sweep'].summary()}")
-    names = robot.value_names
-    goal_rotation = target.rotation
-    if goal_rotation is None and target.phi is not None:
-        goal_rotation = pin.exp3(np.array([0.0, 0.0, target.phi]))  # planar end orientation φ
-    for k, (q, T) in enumerate(zip(shown, checks, strict=True)):
-        error = float(np.linalg.norm(T[:3, 3] - target.position))
-        print(f"  solution {k + 1}: {fmt_values(names, robot.values_from_q(q))}")
-        check = f"    FK check: {frame} at {fmt_vector(T[:3, 3])} m, |error| = {error:.2e} m"
-        if goal_rotation is not None:
-            angle = float(np.linalg.norm(pin.log3(T[:3, :3].T @ goal_rotation)))
-            check += f", rotation error {angle:.2e} rad"
-        elif target.pitch is not None and k == 0 and result.solutions:
-            check += f", pitch/roll error {result.orientation_error:.2e} rad"
-        print(check)
-        if moved:
+    for k, (q, T) in enumerate(zip(answer.shown, answer.checks, strict=True)):
+        print(f"  solution {k + 1}: {fmt_values(robot.value_names, robot.values_from_q(q))}")
+        print(f"    {_fk_check(answer, k, T)}")
+        if answer.moved:
+            moved = answer.moved[k] or {}
             print(
-                f"    base moved: {moved[k]['translation']:.4g} m, {moved[k]['rotation']:.4g} rad "
+                f"    base moved: {moved['translation']:.4g} m, {moved['rotation']:.4g} rad "
                 f"from {'--q0' if args.q0 else 'the neutral pose'} ({robot.base_joint} is free "
                 "with --floating-base; drop it, or --lock "
                 f"{robot.base_joint}, to keep the base fixed)"
             )
-    if len(shown) < len(solutions):
-        print(f"  (+{len(solutions) - len(shown)} more: use --all)")
+    if len(answer.shown) < n:
+        print(f"  (+{n - len(answer.shown)} more: use --all)")
+
+
+def _fk_check(answer: _Answer, k: int, T: np.ndarray) -> str:
+    """The FK check line of the ``k``-th shown solution, whose pose of the frame is ``T``."""
+    target, result = answer.target, answer.result
+    error = float(np.linalg.norm(T[:3, 3] - target.position))
+    check = f"FK check: {answer.frame} at {fmt_vector(T[:3, 3])} m, |error| = {error:.2e} m"
+    if target.rotation is not None:
+        angle = float(np.linalg.norm(pin.log3(T[:3, :3].T @ target.rotation)))
+        check += f", rotation error {angle:.2e} rad"
+    elif target.has_orientation and k == 0 and result.solutions:  # the Rhino's pitch/roll
+        check += f", pitch/roll error {result.orientation_error:.2e} rad"
+    return check
 
 
 def cmd_metrics(args: argparse.Namespace) -> int:

@@ -7,13 +7,14 @@ for any URDF) live side by side behind :func:`kinframe.ik.solve_ik`.
 from __future__ import annotations
 
 import enum
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 
-from kinframe.exceptions import KinframeError
+from kinframe.exceptions import KinframeError, UnreachableTargetError
+from kinframe.ik.inputs import API_NAMES, IKInput, IKInputError
 
 __all__ = ["REASONS", "IKReason", "IKResult", "StopCause", "Target"]
 
@@ -54,49 +55,43 @@ class StopCause(enum.Enum):
 class Target:
     """A world-frame goal for one frame of a robot.
 
+    Robot-specific goals are built by their solvers' constructors: a planar chain's end
+    orientation φ by :func:`kinframe.ik.analytic.planar.planar_target` (a rotation about z), the
+    Rhino XR's gripper pitch and roll by :func:`kinframe.ik.analytic.rhino.rhino_target`.
+
     Attributes:
-        position: goal position of the frame origin in the world frame [m], shape (3,).
+        position: goal position of the frame origin in the world frame [m], shape (3,); a
+            2-vector is a point of the plane z = 0.
         rotation: goal orientation (3×3, world frame), or ``None`` for a position-only goal.
-        phi: for planar robots, the goal end orientation φ [rad] about the world z axis
-            (equivalent to ``rotation = Rz(phi)``), or ``None``.
-        pitch, roll: for the Rhino XR, the gripper pitch [rad] (approach axis below the
-            horizontal, in the arm's vertical plane) and roll [rad] about the approach axis.
     """
 
     position: np.ndarray
     rotation: np.ndarray | None = None
-    phi: float | None = None
-    pitch: float | None = None
-    roll: float | None = None
 
     def __post_init__(self) -> None:
         p = np.asarray(self.position, dtype=float).reshape(-1)
         if p.shape == (2,):
             p = np.append(p, 0.0)
         if p.shape != (3,):
-            raise KinframeError(f"a target position has 3 coordinates [m], got {p.shape[0]}")
+            raise IKInputError(IKInput.POSITION, f" has 3 coordinates [m], got {p.shape[0]}")
         if not np.all(np.isfinite(p)):
-            raise KinframeError(f"a target position must be finite, got {p.tolist()}")
+            raise IKInputError(IKInput.POSITION, f" must be finite, got {p.tolist()}")
         object.__setattr__(self, "position", p)
         if self.rotation is not None:
             R = np.asarray(self.rotation, dtype=float)
             if R.shape != (3, 3) or not np.allclose(R.T @ R, np.eye(3), atol=1e-6):
                 raise KinframeError("a target rotation must be a 3×3 orthonormal matrix")
             object.__setattr__(self, "rotation", R)
-        for name in ("phi", "pitch", "roll"):
-            value = getattr(self, name)
-            if value is not None and not np.isfinite(value):
-                raise KinframeError(f"target {name} must be finite, got {value}")
 
     @classmethod
     def from_rpy(cls, position: Sequence[float], rpy: Sequence[float] | None = None) -> Target:
         """Position [m] and optional roll-pitch-yaw [rad] (R = Rz(yaw) Ry(pitch) Rx(roll))."""
         if rpy is None:
             return cls(np.asarray(position, dtype=float))
-        rpy = np.asarray(rpy, dtype=float).reshape(-1)
-        if rpy.shape != (3,):
-            raise KinframeError(f"roll-pitch-yaw has 3 angles [rad], got {rpy.shape[0]}")
-        return cls(np.asarray(position, dtype=float), rotation=pin.rpy.rpyToMatrix(rpy))
+        angles = np.asarray(rpy, dtype=float).reshape(-1)
+        if angles.shape != (3,):
+            raise KinframeError(f"roll-pitch-yaw has 3 angles [rad], got {angles.shape[0]}")
+        return cls(np.asarray(position, dtype=float), rotation=pin.rpy.rpyToMatrix(angles))
 
     @classmethod
     def from_transform(cls, T: np.ndarray) -> Target:
@@ -106,7 +101,8 @@ class Target:
 
     @property
     def has_orientation(self) -> bool:
-        return self.rotation is not None or self.phi is not None
+        """True when the goal constrains the orientation."""
+        return self.rotation is not None
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,7 +125,13 @@ class IKResult:
         family: for ``IKReason.SINGULAR``, sample configurations of the infinite family of
             solutions within the limits; empty otherwise.
         details: solver-specific extras for a person or a plot (e.g. the residual of a 5-DOF
-            orientation); programs branch on the typed fields above, never on these keys.
+            orientation); programs branch on the typed fields, never on these keys.
+        needs: the input that would settle the goal (e.g. :attr:`IKInput.PHI` for a position
+            goal of a redundant planar 3R chain), or ``None``; :attr:`message` ends by asking
+            for it.
+        conclusive: ``False`` when a closed form may have missed solutions that exist (a
+            backend at a singular pose); :func:`~kinframe.ik.solve_ik` then asks a numeric
+            solver. Always ``True`` for numeric solvers.
     """
 
     solutions: list[np.ndarray]
@@ -144,26 +146,24 @@ class IKResult:
     best: np.ndarray | None = None
     family: list[np.ndarray] = field(default_factory=list)
     details: dict = field(default_factory=dict)
+    needs: IKInput | None = None
+    conclusive: bool = True
 
     def __post_init__(self) -> None:
-        # TRANSITIONAL (issue 13): removed once no caller passes text.
-        if isinstance(self.reason, str):
-            text = self.reason
-            reason = next((r for r in IKReason if text.startswith(r.value)), None)
-            if reason is None:
-                raise TypeError(f"IKResult.reason is an IKReason or None, got {text!r}")
-            rest = text[len(reason.value) :].lstrip(":").strip()
-            object.__setattr__(self, "reason", reason)
-            object.__setattr__(self, "detail", self.detail or rest)
         if self.reason is not None and not isinstance(self.reason, IKReason):
             raise TypeError(f"IKResult.reason is an IKReason or None, got {self.reason!r}")
 
     @property
     def message(self) -> str:
-        """``reason: detail`` for a person ("" on success)."""
+        """``reason: detail`` for a person, and the input it :attr:`needs` ("" on success)."""
+        return self.describe(API_NAMES)
+
+    def describe(self, names: Mapping[IKInput, str]) -> str:
+        """:attr:`message` with the input it needs spelt by ``names`` (a front end's terms)."""
         if self.reason is None:
             return ""
-        return f"{self.reason.value}: {self.detail}" if self.detail else self.reason.value
+        text = f"{self.reason.value}: {self.detail}" if self.detail else self.reason.value
+        return text if self.needs is None else f"{text}; give {names[self.needs]}"
 
     @property
     def success(self) -> bool:
@@ -171,16 +171,9 @@ class IKResult:
         return bool(self.solutions) and self.reason is None
 
     @property
-    def reachable(self) -> bool:
-        """Alias of :attr:`success` used by the CLI's JSON contract."""
-        return self.success
-
-    @property
     def q(self) -> np.ndarray:
         """The best solution; raises :class:`~kinframe.UnreachableTargetError` when none."""
         if not self.solutions:
-            from kinframe.exceptions import UnreachableTargetError
-
             raise UnreachableTargetError(
                 f"no IK solution: {self.message or 'unknown'}",
                 reason=self.reason.value if self.reason else "",

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -121,7 +122,7 @@ class FamilySweep:
         return text
 
 
-def solution_family(
+def solution_family(  # noqa: PLR0913  the solver's options, keyword-only with defaults
     robot: Robot,
     target: Target,
     frame: str | None = None,
@@ -187,7 +188,7 @@ def solution_family(
     solver = numeric_solver(robot, frame)
     if free_joint is not None:
         solver.joint_index(free_joint)  # an unknown name fails before any solving
-    options = {
+    options: dict[str, Any] = {
         "tol_position": tol_position,
         "tol_orientation": tol_orientation,
         "time_budget": None,
@@ -208,22 +209,7 @@ def solution_family(
             f"that move {solver.frame!r} are all constrained by the {rank} independent task "
             "directions; a family needs a redundant robot (or a position-only goal)"
         )
-    candidates = _candidates(robot, solver, J, moving, rank)
-    if free_joint is None:
-        if not candidates:
-            raise NumericIKError(
-                f"no joint of {robot.name} can be swept: removing any one of the joints that "
-                f"move {solver.frame!r} loses a task direction"
-            )
-        free_joint = max(candidates, key=candidates.get)
-    elif not moving[solver.joint_index(free_joint)[1]]:
-        what = "position" if J.shape[0] == 3 else "pose"  # 3 rows: a position-only goal
-        others = ", ".join(candidates) or "none"
-        raise NumericIKError(
-            f"{free_joint} cannot be the free joint: it does not move the {what} of "
-            f"{solver.frame!r} (its Jacobian column is zero), so sweeping it moves no other "
-            f"joint; joints that would: {others}"
-        )
+    free_joint = _free_joint(solver, J, moving, rank, free_joint)
     iq, _ = solver.joint_index(free_joint)
     values = _grid(robot.lower[iq], robot.upper[iq], samples)
     limited = _limited_joints(robot, solver, moving, free_joint)
@@ -254,25 +240,19 @@ def solution_family(
 
     # The samples' solutions, then the first one (it lies on the self-motion too, between two
     # samples or where none converged), each kept unless it duplicates one kept before.
-    members = [(k, float(values[k]), *found[k]) for k in sorted(found)]
+    members: list[tuple[int | None, float, np.ndarray, float, float]] = [
+        (k, float(values[k]), *found[k]) for k in sorted(found)
+    ]
     first_errors = (first.position_error, first.orientation_error)
     members.append((None, float(q_first[iq]), q_first, *first_errors))
-    kept: list[tuple[float, np.ndarray, float, float]] = []
-    first_added = False
-    for k, value, q, position_error, orientation_error in members:
-        twin = next((m for m in kept if float(np.max(np.abs(q - m[1]))) <= distinct_tol), None)
-        if twin is None:
-            kept.append((value, q, position_error, orientation_error))
-            first_added = first_added or k is None
-        elif k is not None:
-            failed[k] = SkippedSample(
-                value, "duplicate", f"the same configuration as at {free_joint} = {twin[0]:.6g}"
-            )
-    kept.sort(key=lambda member: member[0])
-    solutions = [member[1] for member in kept]
-    kept_values = [member[0] for member in kept]
-    worst_position = max(member[2] for member in kept)
-    worst_orientation = max(member[3] for member in kept)
+    kept, duplicates = _distinct(members, distinct_tol, free_joint)
+    failed.update(duplicates)
+    first_added = any(member[0] is None for member in kept)
+    kept.sort(key=lambda member: member[1])
+    solutions = [member[2] for member in kept]
+    kept_values = [member[1] for member in kept]
+    worst_position = max(member[3] for member in kept)
+    worst_orientation = max(member[4] for member in kept)
     skipped = tuple(failed[k] for k in sorted(failed))
     sweep = FamilySweep(
         free_joint=free_joint,
@@ -298,6 +278,53 @@ def solution_family(
         method="dls",
         details=details,
     )
+
+
+def _free_joint(
+    solver: NumericSolver, J: np.ndarray, moving: np.ndarray, rank: int, free_joint: str | None
+) -> str:
+    """``free_joint`` checked to move the goal, or the best joint to sweep when ``None``."""
+    robot = solver.robot
+    candidates = _candidates(robot, solver, J, moving, rank)
+    if free_joint is None:
+        if not candidates:
+            raise NumericIKError(
+                f"no joint of {robot.name} can be swept: removing any one of the joints that "
+                f"move {solver.frame!r} loses a task direction"
+            )
+        return max(candidates, key=lambda name: candidates[name])
+    if not moving[solver.joint_index(free_joint)[1]]:
+        what = "position" if J.shape[0] == 3 else "pose"  # 3 rows: a position-only goal
+        others = ", ".join(candidates) or "none"
+        raise NumericIKError(
+            f"{free_joint} cannot be the free joint: it does not move the {what} of "
+            f"{solver.frame!r} (its Jacobian column is zero), so sweeping it moves no other "
+            f"joint; joints that would: {others}"
+        )
+    return free_joint
+
+
+_Member = tuple[int | None, float, np.ndarray, float, float]
+
+
+def _distinct(
+    members: list[_Member], distinct_tol: float, free_joint: str
+) -> tuple[list[_Member], dict[int, SkippedSample]]:
+    """The members (sample index or ``None`` for the first solution, free joint value, q,
+    position and orientation errors) that differ from every one kept before them, and the
+    samples skipped as duplicates."""
+    kept: list[_Member] = []
+    duplicates: dict[int, SkippedSample] = {}
+    for member in members:
+        k, value, q = member[:3]
+        twin = next((m for m in kept if float(np.max(np.abs(q - m[2]))) <= distinct_tol), None)
+        if twin is None:
+            kept.append(member)
+        elif k is not None:
+            duplicates[k] = SkippedSample(
+                value, "duplicate", f"the same configuration as at {free_joint} = {twin[1]:.6g}"
+            )
+    return kept, duplicates
 
 
 def _rank(J: np.ndarray) -> int:
@@ -361,16 +388,15 @@ def _skipped(
     robot: Robot, value: float, result: IKResult, limited: list[tuple[str, int]]
 ) -> SkippedSample:
     """Why the solve of one sample failed: joints on their limits, or no convergence."""
-    best = result.details.get("best_configuration")
-    if best is not None:
-        q = np.asarray(best, dtype=float)
+    if result.best is not None:
+        q = np.asarray(result.best, dtype=float)
         # The solver clips onto the limits exactly, so a joint stopped there equals its bound.
         at_limit = [
             name for name, iq in limited if q[iq] <= robot.lower[iq] or q[iq] >= robot.upper[iq]
         ]
         if at_limit:
             return SkippedSample(value, "joint limits", f"{', '.join(at_limit)} at a limit")
-    return SkippedSample(value, "did not converge", result.reason or "no solution")
+    return SkippedSample(value, "did not converge", result.message or "no solution")
 
 
 def _grid(low: float, high: float, samples: int) -> np.ndarray:

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any, Protocol, cast
 
 import numpy as np
 
 from kinframe.exceptions import KinframeError, MissingExtraError
-from kinframe.ik.base import IKResult, Target
+from kinframe.ik.base import IKReason, IKResult, Target
+from kinframe.ik.inputs import IKInput, IKInputError
 from kinframe.robot import Robot
 
-__all__ = ["METHODS", "as_target", "closed_form_solver", "solve_ik"]
+__all__ = ["METHODS", "ClosedFormSolver", "as_target", "closed_form_solver", "solve_ik"]
 
 #: ``"auto"``: a closed form when one applies to the robot and frame, else ``"dls"``.
 METHODS = ("auto", "analytic", "dls", "sr", "pinv")
@@ -26,7 +28,13 @@ def as_target(target: Target | np.ndarray | Sequence[float]) -> Target:
     return Target(arr)
 
 
-def closed_form_solver(robot: Robot, frame: str | None = None):
+class ClosedFormSolver(Protocol):
+    """What :func:`closed_form_solver` hands out: every solution of one frame's goals."""
+
+    def solve(self, target: Any, q_ref: np.ndarray | None = None) -> IKResult: ...
+
+
+def closed_form_solver(robot: Robot, frame: str | None = None) -> ClosedFormSolver | None:
     """The closed-form solver for ``robot``'s ``frame``, or ``None`` when none applies.
 
     Every choice is read from the model's structure (joint types, axes, placements): the
@@ -43,11 +51,11 @@ def closed_form_solver(robot: Robot, frame: str | None = None):
     key = (_CLOSED_FORM, frame)
     cache = robot.solver_cache
     if key in cache:  # the hot path
-        return cache[key]
+        return cast("ClosedFormSolver | None", cache[key])
     robot.frame_id(frame)
     from kinframe.ik.analytic import NoClosedFormError, analytic_solver
 
-    solver = analytic_solver(robot, frame)
+    solver: ClosedFormSolver | None = analytic_solver(robot, frame)
     if solver is None:
         from kinframe.ik.subproblem import SubproblemSolver
 
@@ -86,67 +94,65 @@ def solve_ik(
     Returns:
         An :class:`IKResult`: every solution within joint limits for closed forms, the converged
         solution for numeric solvers; ``reason`` says why there is none.
+
+    Raises:
+        IKInputError: ``method="analytic"`` for a robot, frame or goal without a closed form.
     """
     if method not in METHODS:
         raise KinframeError(f"unknown IK method {method!r}; use one of {', '.join(METHODS)}")
     frame = frame or robot.default_frame
-    if method == "auto" and type(target) is np.ndarray:
-        # The hot path (a 4×4 pose for a UR arm: a few µs in all): a cached closed-form solver
-        # that takes the pose as it is, and a result that needs no numeric retry.
-        solver = robot.solver_cache.get((_CLOSED_FORM, frame))
-        if getattr(solver, "accepts_pose_matrix", False) and target.shape == (4, 4):
-            result = solver.solve(target, q0)
-            if result.reason is None or not _retry_numeric(result):
-                return result
-            return _solve_numeric(robot, target, frame, method, q0, options)
     if method in ("auto", "analytic"):
-        solver = closed_form_solver(robot, frame)
-        if solver is None and method == "analytic":
-            raise KinframeError(
-                f"no closed-form IK for {robot.name} frame {frame!r}; "
-                "use a numeric method (dls, sr or pinv)"
-            )
-        if solver is not None:
-            # A solver that takes 4×4 poses validates them and q0 itself: hand them over as
-            # they are (the hot path of a UR arm: a few µs saved per call).
-            if (
-                type(target) is np.ndarray
-                and target.shape == (4, 4)
-                and getattr(solver, "accepts_pose_matrix", False)
-            ):
-                goal, q_ref = target, q0
-            else:
-                goal = target = as_target(target)
-                q_ref = None if q0 is None else robot.check_q(q0)
-            try:
-                result = solver.solve(goal, q_ref=q_ref)
-            except KinframeError as exc:
-                from kinframe.ik.analytic import NoClosedFormError
+        result = _closed_form_answer(robot, target, frame, method, q0)
+        if result is not None:
+            return result
+    from kinframe.ik.numeric import solve_numeric
 
-                if method == "analytic" or not isinstance(exc, NoClosedFormError):
-                    raise
-                result = None  # this kind of goal has no closed form: solve numerically
-            # "auto" answers a redundant goal (infinitely many solutions) with one numeric
-            # solution near q0, and retries numerically where the closed form says it may have
-            # missed a singular pose; "analytic" reports what the closed form found.
-            if result is not None and (method == "analytic" or not _retry_numeric(result)):
-                return result
-    return _solve_numeric(robot, target, frame, method, q0, options)
+    robot.frame_id(frame)
+    q_ref = None if q0 is None else robot.check_q(q0)
+    numeric = "dls" if method in ("auto", "analytic") else method
+    return solve_numeric(robot, as_target(target), frame, method=numeric, q0=q_ref, **options)
 
 
 _CLOSED_FORM = "closed_form"
 
 
-def _retry_numeric(result: IKResult) -> bool:
-    """True when "auto" should answer numerically what the closed form did not solve: a
-    redundant goal (infinitely many solutions), or a singular pose it may have missed."""
-    return (result.reason or "").startswith("singular") or bool(result.details.get("retry_numeric"))
+def _closed_form_answer(
+    robot: Robot,
+    target: Target | np.ndarray | Sequence[float],
+    frame: str,
+    method: str,
+    q0: np.ndarray | None,
+) -> IKResult | None:
+    """The closed form's answer, or ``None`` when ``"auto"`` should solve numerically: no
+    closed form applies, or it found a redundant goal (infinitely many solutions, answered by
+    one numeric solution near ``q0``), or it may have missed a singular pose."""
+    solver = closed_form_solver(robot, frame)
+    if solver is None:
+        if method == "analytic":
+            raise IKInputError(
+                f"no closed-form IK for {robot.name} frame {frame!r}; use ",
+                IKInput.NUMERIC_METHOD,
+            )
+        return None
+    if (
+        type(target) is np.ndarray
+        and target.shape == (4, 4)
+        and getattr(solver, "accepts_pose_matrix", False)
+    ):
+        # A solver that takes 4×4 poses validates them and q0 itself: hand them over as they are.
+        goal: Target | np.ndarray = target
+        q_ref = q0
+    else:
+        goal = as_target(target)
+        q_ref = None if q0 is None else robot.check_q(q0)
+    from kinframe.ik.analytic import NoClosedFormError
 
-
-def _solve_numeric(robot, target, frame, method, q0, options) -> IKResult:
-    from kinframe.ik.numeric import solve_numeric
-
-    robot.frame_id(frame)
-    q_ref = None if q0 is None else robot.check_q(q0)
-    method = "dls" if method in ("auto", "analytic") else method
-    return solve_numeric(robot, as_target(target), frame, method=method, q0=q_ref, **options)
+    try:
+        result = solver.solve(goal, q_ref=q_ref)
+    except NoClosedFormError:
+        if method == "analytic":
+            raise
+        return None  # this kind of goal has no closed form: solve numerically
+    if method == "analytic" or (result.reason is not IKReason.SINGULAR and result.conclusive):
+        return result
+    return None

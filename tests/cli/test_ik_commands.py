@@ -333,6 +333,74 @@ def test_a_redundant_reason_names_the_option_not_the_api(capsys):
     assert "target.phi" not in reason and "details[" not in reason
 
 
+@pytest.mark.parametrize(
+    ("argv", "code", "reason_code", "reason"),
+    [
+        (["planar_2r", "--target", "1.2", "0.8"], 0, None, None),
+        (
+            ["planar_2r", "--target", "3", "0"],
+            EXIT_UNREACHABLE,
+            "out_of_reach",
+            "out of reach: r = 3",
+        ),
+        (
+            ["planar_2r", "--target", "1", "1", "--rpy", "0.3"],
+            EXIT_UNREACHABLE,
+            "orientation_unreachable",
+            "orientation not reachable: φ = 0.3 rad was asked",
+        ),
+        (
+            ["planar_3r", "--target", "1.5", "0.5", "--method", "analytic"],
+            0,
+            "singular",
+            "singular: infinitely many: a 3R chain is redundant for a position goal; "
+            "give --rpy YAW",
+        ),
+        (
+            ["rhino_xr", "--target", "0.25", "0.1", "0.3", "--pitch", "0.3", "--roll", "0"],
+            EXIT_UNREACHABLE,
+            "outside_limits",
+            "outside joint limits: nearest branch front/elbow-down: elbow=",
+        ),
+        (
+            ["rhino_xr", "--target", "0.3", "0.1", "0.2", "--method", "analytic"],
+            0,
+            "singular",
+            "singular: infinitely many: a 5-DOF arm leaves the gripper pitch free for a position "
+            "goal; give --pitch",
+        ),
+    ],
+)
+def test_the_json_reason_is_the_full_text_and_its_code(capsys, argv, code, reason_code, reason):
+    got, out, err = run(capsys, "ik", *argv, "--json")
+    data = json.loads(out)
+    assert got == code and data["reason_code"] == reason_code
+    if reason is None:
+        assert data["reason"] is None
+    else:
+        assert data["reason"].startswith(reason) and "\n" not in data["reason"]
+    if code == EXIT_UNREACHABLE:  # the error line says the same reason
+        assert data["reason"] in err
+
+
+def test_the_json_target_keeps_phi_pitch_and_roll(capsys):
+    _, out, _ = run(capsys, "ik", "planar_3r", "--target", "1.5", "0.5", "--rpy", "0.3", "--json")
+    target = json.loads(out)["target"]
+    assert target["rotation"] is None and target["phi"] == pytest.approx(0.3)
+    assert target["pitch"] is None and target["roll"] is None
+    argv = ("rhino_xr", "--target", "0.3", "0.1", "0.2", "--pitch", "1", "--roll", "0.5")
+    _, out, _ = run(capsys, "ik", *argv, "--json")
+    target = json.loads(out)["target"]
+    assert (target["pitch"], target["roll"], target["phi"]) == (1.0, 0.5, None)
+    assert target["rotation"] is None
+
+
+def test_pitch_and_roll_with_a_numeric_method_are_refused(capsys):
+    argv = ("rhino_xr", "--target", "0.3", "0.1", "0.2", "--pitch", "1", "--method", "dls")
+    code, _, err = run(capsys, "ik", *argv)
+    assert code == EXIT_ERROR and "closed form" in err and "--rpy" in err
+
+
 def test_kinova_ik_json_end_to_end():
     import subprocess
     import sys

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from kinframe import FrameNotFoundError, UnreachableTargetError, load_robot
-from kinframe.ik import REASONS, Target
+from kinframe.ik import REASONS, IKReason, IKResult, Target
 from kinframe.ik.analytic import (
     AnalyticSolver,
     Branch,
@@ -19,6 +19,9 @@ from kinframe.ik.analytic import (
     analytic_solver,
 )
 from kinframe.ik.analytic.base import ClosedForm, wrap_angle
+from kinframe.ik.analytic.planar import planar_target
+from kinframe.ik.analytic.rhino import rhino_target
+from kinframe.ik.inputs import API_NAMES, IKInput
 from kinframe.transforms import rotation_matrix
 
 EXPECTED = {
@@ -112,46 +115,78 @@ def test_out_of_limit_branches_are_rejected_with_the_violated_joint():
     q = np.array([0.3, 2.0, 0.4])  # finger_joint2 limit is 1.75
     solver = _FixedBranches(finger, [(q, "only")])
     result = solver.solve(Target(finger.position(q)))
-    assert result.reason.startswith("outside joint limits: nearest branch only")
-    assert "finger_joint2=2 not in [0, 1.75]" in result.reason
+    assert result.reason is IKReason.OUTSIDE_LIMITS
+    assert result.message.startswith("outside joint limits: nearest branch only")
+    assert "finger_joint2=2 not in [0, 1.75]" in result.message
     assert result.details["violations"] == [["finger_joint2=2 not in [0, 1.75]"]]
 
 
 def test_a_result_measures_its_errors_by_fk(planar_2r):
     q = np.array([0.4, -1.0])
     p = planar_2r.position(q) + np.array([1e-4, 0.0, 0.0])
-    result = _FixedBranches(planar_2r, [(q, "off")]).solve(Target(p, phi=0.0))
+    result = _FixedBranches(planar_2r, [(q, "off")]).solve(planar_target(p, 0.0))
     assert result.position_error == pytest.approx(1e-4)
     assert result.orientation_error == pytest.approx(abs(wrap_angle(-0.6)))
 
 
 def test_an_empty_closed_form_is_out_of_reach(planar_2r):
     result = _FixedBranches(planar_2r, []).solve(Target([0.5, 0.5, 0.0]))
-    assert result.reason == "out of reach" and not result.success
+    assert result.reason is IKReason.OUT_OF_REACH and result.message == "out of reach"
+    assert not result.success and result.best is None
     with pytest.raises(UnreachableTargetError, match="out of reach"):
         _ = result.q
 
 
 @pytest.mark.parametrize(
-    "name, target",
+    "name, target, reason",
     [
-        ("planar_2r", Target([3.0, 0.0, 0.0])),
-        ("planar_2r", Target([0.0, 0.0, 0.0])),
-        ("planar_2r", Target([1.2, 0.5, 0.0], phi=2.0)),
-        ("planar_2r", Target([1.2, 0.5, 0.3])),
-        ("planar_3r", Target([1.1, 0.9, 0.0])),
-        ("planar_3r", Target([2.3, 0.0, 0.0], phi=math.pi / 2)),
-        ("one_dof", Target([0.5, 0.0, 0.0])),
-        ("two_dof", Target([0.1, 0.0, 0.0])),
-        ("utah_mit_finger", Target([0.05, -0.06, 0.0], phi=-1.0)),
-        ("rhino_xr", Target([2.0, 0.0, 0.3], pitch=0.0, roll=0.0)),
-        ("rhino_xr", Target([0.25, 0.1, 0.3], pitch=0.3, roll=0.0)),
-        ("rhino_xr", Target([0.3, 0.1, 0.2])),
-        ("rhino_xr", Target([0.3, 0.1, 0.2], rotation=rotation_matrix("x", math.pi / 2))),
+        ("planar_2r", Target([3.0, 0.0, 0.0]), IKReason.OUT_OF_REACH),
+        ("planar_2r", Target([0.0, 0.0, 0.0]), IKReason.SINGULAR),
+        ("planar_2r", planar_target([1.2, 0.5, 0.0], 2.0), IKReason.ORIENTATION_UNREACHABLE),
+        ("planar_2r", Target([1.2, 0.5, 0.3]), IKReason.OUT_OF_REACH),
+        ("planar_3r", Target([1.1, 0.9, 0.0]), IKReason.SINGULAR),
+        ("planar_3r", planar_target([2.3, 0.0, 0.0], math.pi / 2), IKReason.OUT_OF_REACH),
+        ("one_dof", Target([0.5, 0.0, 0.0]), IKReason.OUT_OF_REACH),
+        ("two_dof", Target([0.1, 0.0, 0.0]), IKReason.OUT_OF_REACH),
+        ("utah_mit_finger", planar_target([0.05, -0.06, 0.0], -1.0), IKReason.OUTSIDE_LIMITS),
+        ("rhino_xr", rhino_target([2.0, 0.0, 0.3], 0.0, 0.0), IKReason.OUT_OF_REACH),
+        ("rhino_xr", rhino_target([0.25, 0.1, 0.3], 0.3, 0.0), IKReason.OUTSIDE_LIMITS),
+        ("rhino_xr", Target([0.3, 0.1, 0.2]), IKReason.SINGULAR),
+        (
+            "rhino_xr",
+            Target([0.3, 0.1, 0.2], rotation=rotation_matrix("x", math.pi / 2)),
+            IKReason.ORIENTATION_UNREACHABLE,
+        ),
     ],
 )
-def test_every_failure_reason_is_one_of_the_shared_reasons(name, target):
+def test_every_failure_reason_is_one_of_the_shared_reasons(name, target, reason):
     result = analytic_solver(load_robot(name)).solve(target)
     assert not result.success and result.solutions == []
-    assert any(result.reason == r or result.reason.startswith(r + ": ") for r in REASONS)
+    assert result.reason is reason
+    assert result.message.startswith(f"{reason.value}: ") and result.message.count("\n") == 0
+    assert result.message.startswith(REASONS)
     assert result.position_error == math.inf
+
+
+def test_a_result_reason_is_an_ikreason_never_text():
+    with pytest.raises(TypeError, match="IKReason"):
+        IKResult([], "out of reach")  # type: ignore[arg-type]
+    result = IKResult([], IKReason.SINGULAR, "redundant", needs=IKInput.PITCH)
+    assert (
+        result.message == "singular: infinitely many: redundant; give rhino_target(position, pitch)"
+    )
+    assert result.describe({**API_NAMES, IKInput.PITCH: "--pitch"}).endswith("; give --pitch")
+    assert IKResult([np.zeros(2)]).message == "" and IKResult([], IKReason.SINGULAR).message == (
+        "singular: infinitely many"
+    )
+
+
+def test_no_closed_form_names_the_input_it_needs_in_each_front_ends_terms():
+    error = NoClosedFormError("ur5", "tool0", "position only", needs=IKInput.ROTATION)
+    assert str(error) == (
+        "no closed-form IK for frame 'tool0' of ur5: position only; give a rotation; use a "
+        "numeric method (dls, sr or pinv) instead"
+    )
+    assert error.needs is IKInput.ROTATION and error.problem == "position only"
+    names = {IKInput.ROTATION: "--rpy", IKInput.NUMERIC_METHOD: "--method dls"}
+    assert error.render(names).endswith("; give --rpy; use --method dls instead")

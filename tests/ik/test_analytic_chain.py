@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from kinframe import Robot
-from kinframe.ik import Target
+from kinframe.ik import IKReason, Target
 from kinframe.ik.analytic import NoClosedFormError, PlanarSolver, analytic_solver, planar_chain
+from kinframe.ik.analytic.planar import planar_target
 
 
 def _write_chain(tmp_path, joints, tool=("0 0 0", 0.0), base=("0 0 0", 0.0), name="edited"):
@@ -44,9 +45,9 @@ def _round_trips(robot, rng, n=500, with_phi=False):
     for _ in range(n):
         q = robot.random_configuration(rng)
         T = robot.fk(q)
-        phi = math.atan2(T[1, 0], T[0, 0]) if with_phi else None
-        result = solver.solve(Target(T[:3, 3], phi=phi))
-        assert result.success, result.reason
+        phi = math.atan2(T[1, 0], T[0, 0])
+        result = solver.solve(planar_target(T[:3, 3], phi) if with_phi else Target(T[:3, 3]))
+        assert result.success, result.message
         found = False
         for s in result.solutions:
             assert np.linalg.norm(robot.fk(s)[:3, 3] - T[:3, 3]) < 1e-9
@@ -131,7 +132,7 @@ def test_unequal_links_have_one_solution_on_the_inner_boundary(tmp_path):
     assert result.details["branches"] == ["inner boundary"]
     assert len(solver.solve(Target([0.0, 0.7, 0.0])).solutions) == 2
     inside = solver.solve(Target([0.0, 0.3, 0.0]))
-    assert inside.reason.startswith("out of reach") and "[0.4, 1.6]" in inside.reason
+    assert inside.reason is IKReason.OUT_OF_REACH and "[0.4, 1.6]" in inside.message
 
 
 def test_a_joint_about_another_axis_is_not_planar(tmp_path):
@@ -191,7 +192,7 @@ def test_a_slide_through_the_revolute_axis_is_singular_there(tmp_path):
         ],
     )
     solver = PlanarSolver(robot)
-    assert solver.solve(Target([0.0, 0.0, 0.0])).reason.startswith("singular: infinitely many")
+    assert solver.solve(Target([0.0, 0.0, 0.0])).reason is IKReason.SINGULAR
     # Elsewhere the slide can point either way: d = ±r with θ turned by π.
     result = solver.solve(Target([0.0, 0.3, 0.0]))
     assert sorted(q[1] for q in result.solutions) == pytest.approx([-0.3, 0.3])

@@ -11,14 +11,16 @@ from hypothesis import strategies as st
 
 from kinframe import KinframeError, load_robot
 from kinframe.exceptions import ConfigurationError
-from kinframe.ik import Target
+from kinframe.ik import IKReason, Target
 from kinframe.ik.analytic import (
     NoClosedFormError,
     PlanarSolver,
     planar_2r_ik_batch,
     two_link_ik,
 )
-from kinframe.ik.analytic.planar import FAMILY_SIZE, REL_TOL_BOUNDARY
+from kinframe.ik.analytic.planar import FAMILY_SIZE, REL_TOL_BOUNDARY, planar_target
+from kinframe.ik.analytic.rhino import rhino_target
+from kinframe.ik.inputs import API_NAMES, IKInput, IKInputError
 from kinframe.transforms import rotation_matrix
 
 N_ROUND_TRIPS = 2000
@@ -66,9 +68,9 @@ def test_every_solution_reproduces_random_reachable_targets(robots, rng, name, w
     for _ in range(N_ROUND_TRIPS):
         q = robot.random_configuration(local)
         T = robot.fk(q)
-        target = Target(T[:3, 3], phi=_phi(T) if with_phi else None)
+        target = planar_target(T[:3, 3], _phi(T)) if with_phi else Target(T[:3, 3])
         result = solver.solve(target)
-        assert result.success, result.reason
+        assert result.success, result.message
         assert result.method == "analytic" and result.iterations == 0
         assert _contains(result.solutions, q, revolute)
         for s in result.solutions:
@@ -95,7 +97,7 @@ def test_2r_property_the_generating_configuration_is_a_solution(robots, theta1, 
     result = PlanarSolver(robot).solve(Target(p))
     r = math.hypot(p[0], p[1])
     if r <= 1e-9:  # the base point of the l1 = l2 arm
-        assert result.reason.startswith("singular: infinitely many")
+        assert result.reason is IKReason.SINGULAR
         return
     assert result.success
     for s in result.solutions:
@@ -142,7 +144,7 @@ def test_figure_3_9_quantities_with_unequal_links():
 
 def test_figure_3_9_out_of_reach_reports_c2_beyond_one():
     sol = two_link_ik(2.5, 0.0, 1.0, 1.0)
-    assert sol.reason.startswith("out of reach")
+    assert sol.reason is IKReason.OUT_OF_REACH
     assert sol.c2 == pytest.approx((6.25 - 2) / 2)
     assert sol.branches == []
 
@@ -176,7 +178,7 @@ def test_2r_is_out_of_reach_beyond_the_outer_boundary(planar_2r):
     solver = PlanarSolver(planar_2r)
     result = solver.solve(Target([2.0 + 1e-6, 0.0, 0.0]))
     assert not result.success and result.solutions == []
-    assert result.reason.startswith("out of reach")
+    assert result.reason is IKReason.OUT_OF_REACH
     assert result.position_error == math.inf
     # Within the 1e-9 m band the boundary solution is returned.
     assert len(solver.solve(Target([2.0 + 5e-10, 0.0, 0.0])).solutions) == 1
@@ -185,8 +187,8 @@ def test_2r_is_out_of_reach_beyond_the_outer_boundary(planar_2r):
 def test_2r_with_equal_links_is_singular_at_the_base(planar_2r):
     result = PlanarSolver(planar_2r).solve(Target([0.0, 0.0, 0.0]))
     assert result.solutions == []
-    assert result.reason.startswith("singular: infinitely many")
-    family = result.details["family"]
+    assert result.reason is IKReason.SINGULAR
+    family = result.family
     assert len(family) == FAMILY_SIZE
     assert len({round(q[0], 9) for q in family}) == FAMILY_SIZE  # θ1 sweeps the circle
     for q in family:
@@ -211,7 +213,7 @@ def test_one_dof_inverts_a_point_on_the_circle(robots):
 @pytest.mark.parametrize("radius", [1.0 + 2e-9, 1.0 - 2e-9, 0.5, 0.0])
 def test_one_dof_is_out_of_reach_off_the_circle(robots, radius):
     result = PlanarSolver(robots["one_dof"]).solve(Target([0.0, radius, 0.0]))
-    assert result.reason.startswith("out of reach")
+    assert result.reason is IKReason.OUT_OF_REACH
 
 
 def test_one_dof_accepts_points_within_the_tolerance(robots):
@@ -229,16 +231,16 @@ def test_two_dof_slide_is_the_radius_minus_the_boom(robots):
 @pytest.mark.parametrize("radius", [0.2, 1.01])
 def test_two_dof_is_out_of_reach_outside_the_annulus(robots, radius):
     result = PlanarSolver(robots["two_dof"]).solve(Target([radius, 0.0, 0.0]))
-    assert result.reason.startswith("out of reach")
-    assert "[0.25, 1]" in result.reason
+    assert result.reason is IKReason.OUT_OF_REACH
+    assert "[0.25, 1]" in result.message
 
 
 def test_two_dof_end_orientation_is_theta1(robots):
     solver = PlanarSolver(robots["two_dof"])
     angle = math.atan2(0.4, 0.3)
-    assert solver.solve(Target([0.3, 0.4, 0.0], phi=angle)).success
-    result = solver.solve(Target([0.3, 0.4, 0.0], phi=angle + 0.1))
-    assert result.reason.startswith("orientation not reachable")
+    assert solver.solve(planar_target([0.3, 0.4, 0.0], angle)).success
+    result = solver.solve(planar_target([0.3, 0.4, 0.0], angle + 0.1))
+    assert result.reason is IKReason.ORIENTATION_UNREACHABLE
 
 
 # -- planar_3r and the Utah/MIT finger ---------------------------------------------------------
@@ -246,8 +248,8 @@ def test_3r_without_phi_is_singular_with_a_sampled_self_motion_family(planar_3r)
     p = np.array([1.1, 0.9, 0.0])
     result = PlanarSolver(planar_3r).solve(Target(p))
     assert result.solutions == []
-    assert result.reason.startswith("singular: infinitely many")
-    family = result.details["family"]
+    assert result.reason is IKReason.SINGULAR
+    family = result.family
     assert len(family) > FAMILY_SIZE // 2
     for q in family:
         assert planar_3r.within_limits(q)
@@ -258,7 +260,7 @@ def test_3r_without_phi_is_singular_with_a_sampled_self_motion_family(planar_3r)
 
 def test_3r_without_phi_is_out_of_reach_beyond_the_sum_of_the_links(planar_3r):
     result = PlanarSolver(planar_3r).solve(Target([2.5, 0.0, 0.0]))
-    assert result.reason.startswith("out of reach")
+    assert result.reason is IKReason.OUT_OF_REACH
 
 
 def test_3r_phi_from_a_rotation_about_z(planar_3r):
@@ -272,14 +274,14 @@ def test_3r_phi_from_a_rotation_about_z(planar_3r):
 def test_3r_rejects_a_tilted_rotation(planar_3r):
     tilt = rotation_matrix("x", 0.3)
     result = PlanarSolver(planar_3r).solve(Target([1.0, 0.5, 0.0], rotation=tilt))
-    assert result.reason.startswith("orientation not reachable")
+    assert result.reason is IKReason.ORIENTATION_UNREACHABLE
 
 
 def test_finger_reports_the_branch_outside_its_tight_limits(robots):
     robot = robots["utah_mit_finger"]
     q = np.array([0.5, 0.9, 0.6])
     T = robot.fk(q)
-    result = PlanarSolver(robot).solve(Target(T[:3, 3], phi=_phi(T)))
+    result = PlanarSolver(robot).solve(planar_target(T[:3, 3], _phi(T)))
     assert len(result.solutions) == 1 and np.allclose(result.solutions[0], q)
     (rejected,) = result.details["rejected"]
     assert not robot.within_limits(rejected)
@@ -292,10 +294,10 @@ def test_finger_target_reachable_only_outside_the_limits(robots):
     robot = robots["utah_mit_finger"]
     q = np.array([0.2, -0.6, -0.4])  # hyper-extended: no human-like finger does this
     T = robot.fk(q)
-    result = PlanarSolver(robot).solve(Target(T[:3, 3], phi=_phi(T)))
+    result = PlanarSolver(robot).solve(planar_target(T[:3, 3], _phi(T)))
     assert result.solutions == []
-    assert result.reason.startswith("outside joint limits")
-    assert "finger_joint" in result.reason
+    assert result.reason is IKReason.OUTSIDE_LIMITS
+    assert "finger_joint" in result.message
     assert result.details["rejected"]
     for s in result.details["rejected"]:
         assert np.linalg.norm(robot.fk(s) - T) < 1e-9
@@ -305,9 +307,9 @@ def test_finger_family_respects_the_limits(robots):
     robot = robots["utah_mit_finger"]
     p = robot.position(np.array([0.4, 0.8, 0.5]))
     result = PlanarSolver(robot).solve(Target(p))
-    assert result.reason.startswith("singular: infinitely many")
-    assert result.details["family"]
-    for q in result.details["family"]:
+    assert result.reason is IKReason.SINGULAR
+    assert result.family
+    for q in result.family:
         assert robot.within_limits(q)
         assert np.linalg.norm(robot.position(q) - p) < 1e-9
 
@@ -364,18 +366,50 @@ def test_a_planar_solver_needs_a_supported_chain(robots):
 
 
 def test_a_planar_solver_rejects_pitch_and_roll(planar_2r):
-    with pytest.raises(KinframeError, match="pitch and roll"):
-        PlanarSolver(planar_2r).solve(Target([1.0, 0.5, 0.0], pitch=0.3))
+    with pytest.raises(IKInputError, match="pitch and roll") as caught:
+        PlanarSolver(planar_2r).solve(rhino_target([1.0, 0.5, 0.0], 0.3))
+    assert "takes planar_target(position, phi) [rad] or a rotation about z" in str(caught.value)
+    assert IKInput.PHI in caught.value.words
+    assert "--rpy YAW [rad]" in caught.value.render({**API_NAMES, IKInput.PHI: "--rpy YAW"})
 
 
-def test_a_planar_solver_rejects_phi_with_a_rotation(planar_3r):
-    with pytest.raises(KinframeError, match="not both"):
-        PlanarSolver(planar_3r).solve(Target([1.0, 0.5, 0.0], rotation=np.eye(3), phi=0.0))
+@pytest.mark.parametrize("phi", [0.0, 0.7, -2.5, math.pi, 1e6])
+def test_planar_target_is_a_rotation_about_z_that_the_solver_reads_back(planar_3r, phi):
+    target = planar_target([1.0, 0.5], phi)
+    assert type(target) is Target and target.has_orientation
+    np.testing.assert_allclose(target.position, [1.0, 0.5, 0.0])
+    np.testing.assert_allclose(target.rotation, rotation_matrix("z", phi), atol=1e-15)
+    solver = PlanarSolver(planar_3r)
+    result = solver.solve(target)
+    assert result.success and result.solutions
+    for q in result.solutions:
+        assert abs(_wrapped(solver.end_angle(q) - phi)) < 1e-9
+
+
+@pytest.mark.parametrize("phi", [math.nan, math.inf, "north", None])
+def test_planar_target_refuses_an_angle_that_is_not_a_finite_number(phi):
+    with pytest.raises(KinframeError, match="planar_target: phi"):
+        planar_target([1.0, 0.5], phi)
+
+
+def test_planar_target_checks_its_position():
+    with pytest.raises(IKInputError, match="a target position has 3 coordinates"):
+        planar_target([1.0, 0.5, 0.0, 1.0], 0.0)
+
+
+def test_a_3r_position_goal_needs_phi(planar_3r):
+    result = PlanarSolver(planar_3r).solve(Target([1.5, 0.5, 0.0]))
+    assert result.reason is IKReason.SINGULAR and result.needs is IKInput.PHI
+    assert result.message == (
+        "singular: infinitely many: a 3R chain is redundant for a position goal; "
+        "give planar_target(position, phi)"
+    )
+    assert result.describe({**API_NAMES, IKInput.PHI: "--rpy YAW"}).endswith("give --rpy YAW")
 
 
 def test_a_target_off_the_plane_is_out_of_reach(planar_2r):
     result = PlanarSolver(planar_2r).solve(Target([1.0, 0.5, 0.1]))
-    assert result.reason.startswith("out of reach") and "plane z = 0" in result.reason
+    assert result.reason is IKReason.OUT_OF_REACH and "plane z = 0" in result.message
 
 
 def test_solve_needs_a_target(planar_2r):
@@ -390,8 +424,8 @@ def test_solve_checks_q_ref(planar_2r):
 
 def test_3r_with_phi_can_put_the_wrist_out_of_reach(planar_3r):
     # Reaching out along +x while the last link points along +y leaves the wrist 2.38 m out.
-    result = PlanarSolver(planar_3r).solve(Target([2.3, 0.0, 0.0], phi=math.pi / 2))
-    assert result.reason.startswith("out of reach") and "(wrist point)" in result.reason
+    result = PlanarSolver(planar_3r).solve(planar_target([2.3, 0.0, 0.0], math.pi / 2))
+    assert result.reason is IKReason.OUT_OF_REACH and "(wrist point)" in result.message
 
 
 def test_finger_family_outside_the_limits(robots):
@@ -399,5 +433,5 @@ def test_finger_family_outside_the_limits(robots):
     p = robot.position(np.array([0.2, -0.6, -0.4]))  # hyper-extended
     result = PlanarSolver(robot).solve(Target(p))
     assert result.solutions == []
-    assert result.reason.startswith("outside joint limits")
-    assert result.details["family"] == []
+    assert result.reason is IKReason.OUTSIDE_LIMITS
+    assert result.family == []

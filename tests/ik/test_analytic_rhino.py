@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 from kinframe import KinframeError, Robot
-from kinframe.ik import Target
+from kinframe.ik import IKReason, Target
 from kinframe.ik.analytic import (
     NoClosedFormError,
     RhinoXRSolver,
@@ -21,9 +21,12 @@ from kinframe.ik.analytic import (
 from kinframe.ik.analytic.planar import FAMILY_SIZE
 from kinframe.ik.analytic.rhino import (
     ORIENTATION_RESIDUAL_TOL,
+    RhinoTarget,
     nearest_reachable_rotation,
     pitch_roll_rotation,
+    rhino_target,
 )
+from kinframe.ik.inputs import IKInput
 from kinframe.registry import urdf_dir
 
 ARM = slice(0, 5)  # waist .. wrist_roll; q[5] is the gripper
@@ -54,8 +57,8 @@ def _round_trips(robot, solver, rng, n):
         pitch, roll = gripper_pitch_roll(robot, q)
         q_ref = robot.neutral()
         q_ref[5] = q[5]
-        result = solver.solve(Target(T[:3, 3], pitch=pitch, roll=roll), q_ref=q_ref)
-        assert result.success, result.reason
+        result = solver.solve(rhino_target(T[:3, 3], pitch, roll), q_ref=q_ref)
+        assert result.success, result.message
         assert _contains(result.solutions, q)
         for s in result.solutions:
             assert robot.within_limits(s, tol=0.0)
@@ -173,7 +176,7 @@ def test_pitch_roll_rotation_matches_fk(rhino, rng):
 # -- branch counts ----------------------------------------------------------------------------
 def test_four_branches_for_a_target_above_the_base(rhino, solver):
     p = np.array([0.06, 0.08, 0.5])
-    result = solver.solve(Target(p, pitch=math.pi / 2, roll=0.3))
+    result = solver.solve(rhino_target(p, math.pi / 2, 0.3))
     assert sorted(result.details["branches"]) == [
         "back/elbow-down",
         "back/elbow-up",
@@ -202,7 +205,7 @@ def _elbow_above_the_line(robot, q) -> bool:
 def test_the_limits_decide_how_many_branches_remain(rhino, solver):
     # Straight ahead along +x, the back branches need the waist at ±π, outside ±2.97 rad.
     p = np.array([0.1, 0.0, 0.5])
-    result = solver.solve(Target(p, pitch=math.pi / 2, roll=0.0))
+    result = solver.solve(rhino_target(p, math.pi / 2, 0.0))
     assert sorted(result.details["branches"]) == ["front/elbow-down", "front/elbow-up"]
     assert sorted(result.details["rejected_branches"]) == ["back/elbow-down", "back/elbow-up"]
     for q, why in zip(result.details["rejected"], result.details["violations"], strict=True):
@@ -212,9 +215,9 @@ def test_the_limits_decide_how_many_branches_remain(rhino, solver):
 
 def test_every_branch_outside_the_limits(rhino, solver):
     p = np.array([0.25, 0.1, 0.3])
-    result = solver.solve(Target(p, pitch=0.3, roll=0.0))
+    result = solver.solve(rhino_target(p, 0.3, 0.0))
     assert result.solutions == []
-    assert result.reason.startswith("outside joint limits")
+    assert result.reason is IKReason.OUTSIDE_LIMITS
     assert len(result.details["rejected"]) == 4
     for q in result.details["rejected"]:
         assert not rhino.within_limits(q)
@@ -222,14 +225,14 @@ def test_every_branch_outside_the_limits(rhino, solver):
 
 
 def test_far_targets_are_out_of_reach(solver):
-    result = solver.solve(Target([2.0, 0.0, 0.3], pitch=0.0, roll=0.0))
-    assert result.reason.startswith("out of reach") and result.solutions == []
+    result = solver.solve(rhino_target([2.0, 0.0, 0.3], 0.0, 0.0))
+    assert result.reason is IKReason.OUT_OF_REACH and result.solutions == []
     family = solver.solve(Target([2.0, 0.0, 0.3]))
-    assert family.reason.startswith("out of reach")
+    assert family.reason is IKReason.OUT_OF_REACH
 
 
 def test_solutions_are_sorted_by_distance_to_q_ref(solver):
-    target = Target([0.06, 0.08, 0.5], pitch=math.pi / 2, roll=0.3)
+    target = rhino_target([0.06, 0.08, 0.5], math.pi / 2, 0.3)
     for branch in solver.solve(target).solutions:
         best = solver.solve(target, q_ref=branch + 0.01).solutions[0]
         assert np.allclose(best[ARM], branch[ARM])
@@ -262,9 +265,11 @@ def test_an_unreachable_rotation_uses_the_nearest_reachable_one(rhino, solver):
     goal = _tilted(T, 0.2)
     result = solver.solve(Target(T[:3, 3], rotation=goal), q_ref=q)
     assert result.solutions == [] and not result.success
-    assert result.reason.startswith("orientation not reachable")
+    assert result.reason is IKReason.ORIENTATION_UNREACHABLE
     assert result.details["orientation_residual"] == pytest.approx(0.2, abs=1e-12)
     assert _contains(result.details["nearest"], q)
+    # The nearest solution to q_ref is offered as best, never as a solution.
+    assert result.best is result.details["nearest"][0] and _contains([result.best], q)
     for s in result.details["nearest"]:
         assert _rotation_angle(rhino.fk(s)[:3, :3], T[:3, :3]) < 1e-9
         assert _rotation_angle(rhino.fk(s)[:3, :3], goal) == pytest.approx(0.2, abs=1e-9)
@@ -305,8 +310,8 @@ def test_a_position_goal_is_singular_with_a_family_over_pitch(rhino, solver):
     q_ref[4] = 0.25
     p = np.array([0.3, 0.1, 0.2])
     result = solver.solve(Target(p), q_ref=q_ref)
-    assert result.reason.startswith("singular: infinitely many")
-    family = result.details["family"]
+    assert result.reason is IKReason.SINGULAR
+    family = result.family
     assert len(family) >= FAMILY_SIZE // 4
     pitches = set()
     for q in family:
@@ -320,7 +325,7 @@ def test_a_position_goal_is_singular_with_a_family_over_pitch(rhino, solver):
 def test_without_roll_the_wrist_roll_keeps_q_ref(rhino, solver):
     q_ref = rhino.neutral()
     q_ref[4] = -1.1
-    result = solver.solve(Target([0.06, 0.08, 0.5], pitch=math.pi / 2), q_ref=q_ref)
+    result = solver.solve(rhino_target([0.06, 0.08, 0.5], math.pi / 2), q_ref=q_ref)
     assert len(result.solutions) == 4
     assert all(q[4] == -1.1 for q in result.solutions)
     assert result.orientation_error < 1e-9  # the approach axis is met
@@ -330,7 +335,7 @@ def test_on_the_waist_axis_the_waist_comes_from_q_ref(rhino, solver):
     q_ref = rhino.neutral()
     q_ref[0] = 0.4
     p = np.array([0.0, 0.0, 0.7])
-    result = solver.solve(Target(p, pitch=-math.pi / 2, roll=0.2), q_ref=q_ref)
+    result = solver.solve(rhino_target(p, -math.pi / 2, 0.2), q_ref=q_ref)
     assert result.success and result.details["waist_singular"]
     for q in result.solutions:
         assert q[0] == pytest.approx(0.4)
@@ -350,14 +355,43 @@ def test_on_the_waist_axis_a_rotation_turns_the_waist_into_its_plane(rhino, solv
 
 
 # -- error paths ------------------------------------------------------------------------------
-def test_phi_is_for_planar_robots(solver):
-    with pytest.raises(KinframeError, match="target.phi is for planar robots"):
-        solver.solve(Target([0.3, 0.0, 0.2], phi=0.1))
-
-
-def test_rotation_and_pitch_together_are_rejected(solver):
+def test_rotation_and_pitch_together_are_rejected():
     with pytest.raises(KinframeError, match="not both"):
-        solver.solve(Target([0.3, 0.0, 0.2], rotation=np.eye(3), pitch=0.1))
+        RhinoTarget([0.3, 0.0, 0.2], rotation=np.eye(3), pitch=0.1)
+
+
+def test_rhino_target_round_trips_pitch_and_roll(rhino, solver, rng):
+    for _ in range(20):
+        q = rhino.random_configuration(rng)
+        pitch, roll = gripper_pitch_roll(rhino, q)
+        target = rhino_target(rhino.position(q), pitch, roll)
+        assert isinstance(target, Target) and target.rotation is None and target.has_orientation
+        assert (target.pitch, target.roll) == (pitch, roll)
+        result = solver.solve(target, q_ref=q)
+        assert result.success and result.best is result.solutions[0]
+        for s in result.solutions:
+            assert gripper_pitch_roll(rhino, s) == pytest.approx((pitch, roll), abs=1e-9)
+    assert rhino_target([0.3, 0.0, 0.2]).has_orientation is False
+    assert rhino_target([0.3, 0.0, 0.2], roll=0.4).pitch is None
+
+
+@pytest.mark.parametrize(
+    "pitch, roll, message",
+    [
+        (math.nan, 0.0, "pitch must be finite"),
+        (0.1, math.inf, "roll must be finite"),
+        ("up", None, "pitch is an angle"),
+    ],
+)
+def test_rhino_target_refuses_angles_that_are_not_finite_numbers(pitch, roll, message):
+    with pytest.raises(KinframeError, match=f"rhino_target: {message}"):
+        rhino_target([0.3, 0.0, 0.2], pitch, roll)
+
+
+def test_a_pitch_free_goal_needs_the_pitch(solver):
+    result = solver.solve(rhino_target([0.3, 0.1, 0.2], roll=0.2))
+    assert result.reason is IKReason.SINGULAR and result.needs is IKInput.PITCH
+    assert result.message.endswith("give rhino_target(position, pitch)")
 
 
 def test_a_frame_off_the_tool_chain_has_no_rhino_solver(rhino):
@@ -417,19 +451,19 @@ def test_a_folded_elbow_is_singular_only_where_the_limits_allow_it(tmp_path, sol
     # fold back (θ3 = π) with any shoulder angle.
     dh = solver.dh
     p = np.array([dh.a4, 0.0, dh.d1 - dh.d5])
-    target = Target(p, pitch=math.pi / 2, roll=0.0)
+    target = rhino_target(p, math.pi / 2, 0.0)
     limited = solver.solve(target)
-    assert limited.reason.startswith("outside joint limits")  # the elbow stops at ±2.36 rad
-    assert limited.details["family"] == []
+    assert limited.reason is IKReason.OUTSIDE_LIMITS  # the elbow stops at ±2.36 rad
+    assert limited.family == []
     robot = _edited_rhino(
         tmp_path,
         r'(<joint name="elbow".*?)<limit lower="-2.36" upper="2.36"',
         r'\1<limit lower="-3.1416" upper="3.1416"',
     )
     folded = RhinoXRSolver(robot).solve(target)
-    assert folded.reason.startswith("singular: infinitely many")
-    assert len(folded.details["family"]) >= 3
-    for q in folded.details["family"]:
+    assert folded.reason is IKReason.SINGULAR
+    assert len(folded.family) >= 3
+    for q in folded.family:
         assert robot.within_limits(q)
         assert np.linalg.norm(robot.position(q) - p) < 1e-12
         assert gripper_pitch_roll(robot, q) == pytest.approx((math.pi / 2, 0.0), abs=1e-9)
@@ -459,7 +493,7 @@ def test_huge_angles_are_wrapped_and_every_solution_passes_fk(rhino, solver, pit
     q = _pose_with_pitch(rhino, pitch)
     q[4] = math.atan2(math.sin(roll), math.cos(roll))  # the roll the huge value stands for
     p = rhino.position(q)
-    result = solver.solve(Target(p, pitch=pitch, roll=roll))
+    result = solver.solve(rhino_target(p, pitch, roll))
     assert result.success, result.reason
     assert _contains(result.solutions, q)
     for s in result.solutions:
@@ -484,7 +518,7 @@ class _MiscomputedSolver(RhinoXRSolver):
 
 def test_a_branch_that_fails_its_fk_check_is_never_returned(rhino):
     p = np.array([0.25, 0.0, 0.4])
-    target = Target(p, pitch=math.pi / 2, roll=0.3)
+    target = rhino_target(p, math.pi / 2, 0.3)
     honest = RhinoXRSolver(rhino).solve(target)
     result = _MiscomputedSolver(rhino).solve(target)
     assert 0 < len(result.solutions) < len(honest.solutions)
@@ -502,10 +536,11 @@ def test_every_branch_failing_its_fk_check_is_no_solution(rhino):
             q[1] += 0.1
             return q
 
-    result = Broken(rhino).solve(Target([0.25, 0.0, 0.4], pitch=math.pi / 2, roll=0.3))
+    result = Broken(rhino).solve(rhino_target([0.25, 0.0, 0.4], math.pi / 2, 0.3))
     assert result.solutions == []
-    assert re.match(r"did not converge: none of the closed form's 4 branch\(es\)", result.reason)
-    assert "passes its FK check" in result.reason
+    assert result.reason is IKReason.NOT_CONVERGED
+    assert re.match(r"did not converge: none of the closed form's 4 branch\(es\)", result.message)
+    assert "passes its FK check" in result.message
 
 
 def test_cli_huge_pitch_answers_as_its_wrapped_value(capsys):

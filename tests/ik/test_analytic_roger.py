@@ -9,7 +9,7 @@ import pytest
 
 from kinframe import FrameNotFoundError, KinframeError, Robot, load_robot
 from kinframe.exceptions import ConfigurationError
-from kinframe.ik import Target
+from kinframe.ik import IKReason, Target
 from kinframe.ik.analytic import (
     NoClosedFormError,
     RogerArmSolver,
@@ -112,9 +112,9 @@ def test_arm_solver_reads_the_shoulder_from_the_model(roger):
     assert solver.chain.placements[0].xy == pytest.approx(shoulder[:2])
     # The shoulder of an l1 = l2 arm is its singular point.
     result = solver.solve(Target(shoulder))
-    assert result.reason.startswith("singular: infinitely many")
+    assert result.reason is IKReason.SINGULAR
     far = solver.solve(Target(shoulder + np.array([1.01, 0.0, 0.0])))
-    assert far.reason.startswith("out of reach")
+    assert far.reason is IKReason.OUT_OF_REACH
 
 
 def test_arm_solver_rejects_an_unknown_arm(roger):
@@ -132,7 +132,7 @@ def test_look_and_touch_puts_the_hand_on_the_fixated_point(roger, rng, arm):
         result = look_and_touch(roger, eyes, arm=arm, q_ref=q_ref)
         assert result.details["point"] == pytest.approx(eyes_to_point(roger, eyes))
         if not result.success:
-            assert result.reason.startswith("out of reach")
+            assert result.reason is IKReason.OUT_OF_REACH
             continue
         touched += 1
         for q in result.solutions:
@@ -158,7 +158,7 @@ def test_look_and_touch_rejects_eyes_outside_their_limits(roger):
 def test_look_and_touch_reports_an_unreachable_feature(roger):
     eyes = point_to_eyes(roger, [1.9, 0.3])
     result = look_and_touch(roger, eyes, arm="left")
-    assert result.solutions == [] and result.reason.startswith("out of reach")
+    assert result.solutions == [] and result.reason is IKReason.OUT_OF_REACH
 
 
 def _fake_roger(tmp_path):

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from kinframe.ik.base import Target
+from kinframe.ik.base import IKReason, Target
 from kinframe.ik.family import SKIP_REASONS, FamilySweep, solution_family
 from kinframe.ik.numeric import NumericIKError
 
@@ -99,7 +99,7 @@ def test_a_robot_without_self_motion_is_rejected(ur5):
 def test_an_unreachable_goal_returns_the_first_solve_failure(panda):
     result = solution_family(panda, Target(np.array([3.0, 0.0, 0.5])), "panda_hand")
     assert not result.success
-    assert result.reason.startswith("out of reach")
+    assert result.reason is IKReason.OUT_OF_REACH
 
 
 @pytest.mark.parametrize(

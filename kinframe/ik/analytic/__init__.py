@@ -16,8 +16,20 @@ from __future__ import annotations
 
 from kinframe.ik.analytic.base import AnalyticSolver, Branch, ClosedForm, NoClosedFormError
 from kinframe.ik.analytic.chain import PlanarChain, planar_chain
-from kinframe.ik.analytic.planar import PlanarSolver, TwoLinkIK, planar_2r_ik_batch, two_link_ik
-from kinframe.ik.analytic.rhino import RhinoDH, RhinoXRSolver, gripper_pitch_roll
+from kinframe.ik.analytic.planar import (
+    PlanarSolver,
+    TwoLinkIK,
+    planar_2r_ik_batch,
+    planar_target,
+    two_link_ik,
+)
+from kinframe.ik.analytic.rhino import (
+    RhinoDH,
+    RhinoTarget,
+    RhinoXRSolver,
+    gripper_pitch_roll,
+    rhino_target,
+)
 from kinframe.ik.analytic.roger import (
     ARMS,
     EYE_FRAMES,
@@ -37,6 +49,7 @@ __all__ = [
     "PlanarChain",
     "PlanarSolver",
     "RhinoDH",
+    "RhinoTarget",
     "RhinoXRSolver",
     "RogerArmSolver",
     "TwoLinkIK",
@@ -47,7 +60,9 @@ __all__ = [
     "look_and_touch",
     "planar_2r_ik_batch",
     "planar_chain",
+    "planar_target",
     "point_to_eyes",
+    "rhino_target",
     "two_link_ik",
 ]
 

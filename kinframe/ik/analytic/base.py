@@ -22,9 +22,9 @@ import numpy as np
 import pinocchio as pin
 
 from kinframe.exceptions import KinframeError
-from kinframe.ik.base import IKResult, Target
+from kinframe.ik.base import IKReason, IKResult, Target
+from kinframe.ik.inputs import IKInput, IKInputError
 from kinframe.robot import Robot
-from kinframe.transforms import rotation_matrix
 
 __all__ = [
     "FAMILY_SIZE",
@@ -33,11 +33,12 @@ __all__ = [
     "AnalyticSolver",
     "Branch",
     "ClosedForm",
+    "FreeAngle",
     "NoClosedFormError",
     "wrap_angle",
 ]
 
-#: Samples of a self-motion family reported in ``details["family"]``.
+#: Samples of a self-motion family reported in :attr:`IKResult.family`.
 FAMILY_SIZE = 36
 #: A target within this distance [m] of a reachable set (a circle, a workspace boundary) is on it.
 TOL_POSITION = 1e-9
@@ -46,31 +47,37 @@ TOL_DEDUP = 1e-9
 #: Joint values this far [rad or m] outside a limit are clipped onto it, not rejected.
 TOL_LIMIT = 1e-9
 
-_TWO_PI = 2.0 * math.pi
 
-
-class NoClosedFormError(KinframeError):
-    """The kinematic structure of a robot (for one frame) has no closed-form solver here.
+class NoClosedFormError(IKInputError):
+    """The kinematic structure of a robot (for one frame), or the kind of goal, has no
+    closed-form solver here.
 
     Attributes:
         robot: the robot's name.
         frame: the end-effector frame.
-        problem: what in the model rules the closed form out.
+        problem: what in the model (or the goal) rules the closed form out.
+        needs: the input of the goal that would make a closed form apply (e.g.
+            :attr:`IKInput.ROTATION` for a position-only goal of a 6R arm), or ``None``.
     """
 
-    def __init__(self, robot: str, frame: str, problem: str):
+    def __init__(self, robot: str, frame: str, problem: str, needs: IKInput | None = None):
         self.robot = robot
         self.frame = frame
         self.problem = problem
+        self.needs = needs
+        give = ("; give ", needs) if needs is not None else ()
         super().__init__(
-            f"no closed-form IK for frame {frame!r} of {robot}: {problem}; "
-            f"use a numeric IK solver instead"
+            f"no closed-form IK for frame {frame!r} of {robot}: {problem}",
+            *give,
+            "; use ",
+            IKInput.NUMERIC_METHOD,
+            " instead",
         )
 
 
 def wrap_angle(theta: float) -> float:
     """``theta`` wrapped into [−π, π] [rad]."""
-    return theta - _TWO_PI * round(theta / _TWO_PI)
+    return theta - math.tau * round(theta / math.tau)
 
 
 @dataclass(frozen=True)
@@ -92,22 +99,43 @@ class ClosedForm:
 
     Attributes:
         branches: every mathematical solution.
-        reason: why there is none (one of :data:`kinframe.ik.REASONS` with optional detail),
-            or ``None``.
-        family: for a redundant target ("singular: infinitely many"), a sample of the
-            self-motion family; the admissible ones are reported in ``details["family"]``. With
-            no ``reason`` and no admissible branch, an admissible family member makes the reason
-            "singular: infinitely many".
+        reason: why there is none, or ``None``.
+        detail: a sentence for a person that says more about ``reason`` ("" when none).
+        needs: the input that would settle the goal (:attr:`IKResult.needs`), or ``None``.
+        family: for a redundant target (:attr:`IKReason.SINGULAR`), a sample of the
+            self-motion family; the admissible ones are reported in :attr:`IKResult.family`.
+            With no ``reason`` and no admissible branch, an admissible family member makes the
+            reason :attr:`IKReason.SINGULAR`.
         nearest: for an unreachable orientation, the solutions reaching the nearest reachable
-            one; the admissible ones are reported in ``details["nearest"]``, never as solutions.
+            one; the admissible ones are reported in ``details["nearest"]`` (the nearest to
+            ``q_ref`` in :attr:`IKResult.best`), never as solutions.
         details: solver-specific extras copied into :attr:`IKResult.details`.
     """
 
     branches: tuple[Branch, ...] = ()
-    reason: str | None = None
+    reason: IKReason | None = None
+    detail: str = ""
+    needs: IKInput | None = None
     family: tuple[Branch, ...] = ()
     nearest: tuple[Branch, ...] = ()
     details: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class FreeAngle:
+    """An angle a position goal leaves free (a redundant chain), for the family that samples it.
+
+    Attributes:
+        name: its short name in the family's branch labels (``"phi"``, ``"pitch"``).
+        sampled: what was sampled, for the joint-limit reason (``"gripper pitches"``).
+        redundancy: why the goal leaves the angle free (the detail of the singular reason).
+        needs: the input that fixes it.
+    """
+
+    name: str
+    sampled: str
+    redundancy: str
+    needs: IKInput
 
 
 class AnalyticSolver(ABC):
@@ -129,11 +157,7 @@ class AnalyticSolver(ABC):
         model = robot.model
         self._lower = model.lowerPositionLimit.copy()
         self._upper = model.upperPositionLimit.copy()
-        revolute = np.zeros(robot.nq, dtype=bool)
-        for joint, kind in zip(list(model.joints)[1:], robot.joint_types(), strict=True):
-            if kind == "revolute":
-                revolute[joint.idx_q] = True
-        self._revolute = revolute
+        self._revolute = robot.joint_space.angle_q  # the q entries that wrap by 2π
         self._q_names = robot.q_names
         self._table: list[tuple[int, float, float, bool, float]] | None = None
 
@@ -163,12 +187,14 @@ class AnalyticSolver(ABC):
                 of the joints outside the solved chain. Neutral if ``None``.
 
         Returns:
-            An :class:`IKResult` with ``method="analytic"``. ``details["branches"]`` names the
-            branch of each solution; ``details["rejected"]`` holds the mathematical solutions
-            outside the joint limits (``details["rejected_branches"]``, ``["violations"]``).
-            With no solution, ``reason`` is one of "out of reach", "outside joint limits",
-            "singular: infinitely many" (with a sample of the family in ``details["family"]``)
-            or "orientation not reachable".
+            An :class:`IKResult` with ``method="analytic"`` and ``best`` the first solution.
+            ``details["branches"]`` names the branch of each solution; ``details["rejected"]``
+            holds the mathematical solutions outside the joint limits
+            (``details["rejected_branches"]``, ``["violations"]``). With no solution,
+            ``reason`` is :attr:`IKReason.OUT_OF_REACH`, :attr:`~IKReason.OUTSIDE_LIMITS`,
+            :attr:`~IKReason.SINGULAR` (with a sample of the family in ``family``) or
+            :attr:`~IKReason.ORIENTATION_UNREACHABLE` (with the solution for the nearest
+            reachable orientation in ``best``).
         """
         if not isinstance(target, Target):
             raise KinframeError(
@@ -178,105 +204,96 @@ class AnalyticSolver(ABC):
         q_ref = self.robot.neutral() if q_ref is None else self.robot.check_q(q_ref)
         found = self.closed_form(target, q_ref)
         details = dict(found.details)
-        family = [q for q, _ in self._admissible(found.family)[0]] if found.family else []
-        if found.family:
-            details["family"] = family
-        if found.nearest:
-            nearest = self._admissible(found.nearest)[0]
-            nearest.sort(key=lambda item: math.dist(item[0].tolist(), q_ref.tolist()))
-            details["nearest"] = [q for q, _ in nearest]
-        valid, rejected = self._admissible(found.branches)
+        family = [q for q, _ in self._admissible(found.family)[0]]
         ref = q_ref.tolist()
+        nearest = self._sorted(self._admissible(found.nearest)[0], ref)
+        if found.nearest:
+            details["nearest"] = nearest
+        valid, rejected = self._admissible(found.branches)
         valid.sort(key=lambda item: math.dist(item[0].tolist(), ref))
         rejected.sort(key=lambda item: math.dist(item[0].tolist(), ref))
         details["branches"] = [label for _, label in valid]
         details["rejected"] = [q for q, _ in rejected]
         details["rejected_branches"] = [label for _, label in rejected]
         details["violations"] = [self._violations(q) for q, _ in rejected]
-        reason = found.reason
-        if reason is None and not valid:
-            if family:
-                reason = (
-                    "singular: infinitely many: no isolated solution; a sample of the "
-                    "solutions within the limits is in details['family']"
-                )
-            elif rejected:
-                label, why = rejected[0][1], "; ".join(details["violations"][0])
-                reason = f"outside joint limits: nearest branch {label}: {why}"
-            else:
-                reason = "out of reach"
         solutions = [q for q, _ in valid]
         if not solutions:
-            return IKResult([], reason, method="analytic", details=details)
+            reason, detail = found.reason, found.detail
+            if reason is None and family:
+                reason, detail = IKReason.SINGULAR, "no isolated solution"
+            elif reason is None and rejected:
+                label, why = rejected[0][1], "; ".join(details["violations"][0])
+                reason, detail = IKReason.OUTSIDE_LIMITS, f"nearest branch {label}: {why}"
+            elif reason is None:
+                reason = IKReason.OUT_OF_REACH
+            return IKResult(
+                [],
+                reason,
+                detail,
+                method="analytic",
+                best=nearest[0] if nearest else None,
+                family=family if reason is IKReason.SINGULAR else [],
+                details=details,
+                needs=found.needs,
+            )
         best = solutions[0]
         reached = self.robot.fk(best, self.frame)[:3, 3]
-        position_error = math.dist(reached.tolist(), target.position.tolist())
         return IKResult(
             solutions,
-            reason,
-            position_error=position_error,
+            position_error=math.dist(reached.tolist(), target.position.tolist()),
             orientation_error=self.orientation_error(best, target),
-            iterations=0,
             method="analytic",
+            best=best,
             details=details,
         )
 
-    def orientation_error(self, q: np.ndarray, target: Target) -> float:
-        """Rotation angle [rad] between the frame at ``q`` (Pinocchio FK) and the target.
+    @staticmethod
+    def _sorted(items: list[tuple[np.ndarray, str]], ref: list[float]) -> list[np.ndarray]:
+        """The configurations of ``items``, nearest to ``ref`` first."""
+        return [q for q, _ in sorted(items, key=lambda item: math.dist(item[0].tolist(), ref))]
 
-        0 for a position-only target; ``target.phi`` means the rotation ``Rz(phi)``.
-        """
-        if target.rotation is not None:
-            goal = target.rotation
-        elif target.phi is not None:
-            goal = rotation_matrix("z", target.phi)
-        else:
+    def orientation_error(self, q: np.ndarray, target: Target) -> float:
+        """Rotation angle [rad] between the frame at ``q`` (Pinocchio FK) and the target (0 for
+        a position-only target)."""
+        if target.rotation is None:
             return 0.0
         rotation = self.robot.fk(q, self.frame)[:3, :3]
-        return float(np.linalg.norm(pin.log3(goal.T @ rotation)))
+        return float(np.linalg.norm(pin.log3(target.rotation.T @ rotation)))
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.robot.name!r}, frame={self.frame!r})"
 
     # -- helpers --------------------------------------------------------------------------------
     def _free_angle_family(
-        self,
-        branches_at: Callable[[float], ClosedForm],
-        angle: str,
-        *,
-        sampled: str,
-        samples: str,
-        redundancy: str,
+        self, branches_at: Callable[[float], ClosedForm], free: FreeAngle
     ) -> ClosedForm:
         """The answer to a position goal that leaves one angle free: a sampled family.
 
         The closed form is solved at :data:`FAMILY_SIZE` values of the free angle evenly spaced
         over [−π, π); every branch found joins the self-motion family, labelled
-        ``"{angle}=value branch"``. The reason is "outside joint limits" when no family member is
-        within the limits, "singular: infinitely many" otherwise.
+        ``"{name}=value branch"``. The reason is :attr:`IKReason.OUTSIDE_LIMITS` when no family
+        member is within the limits, :attr:`IKReason.SINGULAR` otherwise; either needs the
+        angle (``free.needs``).
 
         Args:
             branches_at: the closed form with the free angle fixed to a value [rad].
-            angle: the :class:`Target` field that fixes the angle (``"phi"``, ``"pitch"``).
-            sampled: what was sampled, for the joint-limit reason (``"gripper pitches"``).
-            samples: what ``details["family"]`` samples, for the singular reason.
-            redundancy: why the goal leaves the angle free.
+            free: what the angle is, for the labels and the reasons.
         """
         family = tuple(
-            Branch(branch.q, f"{angle}={value:.4f} {branch.label}")
+            Branch(branch.q, f"{free.name}={value:.4f} {branch.label}")
             for value in np.linspace(-math.pi, math.pi, FAMILY_SIZE, endpoint=False)
             for branch in branches_at(float(value)).branches
         )
         if not self._admissible(family)[0]:
             return ClosedForm(
-                reason=f"outside joint limits: no solution within the limits for any of "
-                f"{FAMILY_SIZE} sampled {sampled} (give target.{angle})",
+                reason=IKReason.OUTSIDE_LIMITS,
+                detail=f"no solution within the limits for any of {FAMILY_SIZE} sampled "
+                f"{free.sampled}",
+                needs=free.needs,
                 family=family,
             )
         return ClosedForm(
-            reason=f"singular: infinitely many: {redundancy}; give target.{angle} (a sample of "
-            f"{FAMILY_SIZE} {samples} is in details['family'])",
-            family=family,
+            reason=IKReason.SINGULAR, detail=free.redundancy, needs=free.needs, family=family
         )
 
     def _joint_table(self) -> list[tuple[int, float, float, bool, float]]:
@@ -303,7 +320,7 @@ class AnalyticSolver(ABC):
         for i, lo, hi, revolute, centre in self._joint_table():
             v = values[i]
             if revolute:
-                v -= _TWO_PI * round((v - centre) / _TWO_PI)
+                v -= math.tau * round((v - centre) / math.tau)
             if lo - TOL_LIMIT <= v <= hi + TOL_LIMIT:
                 v = min(hi, max(lo, v))
             else:
@@ -335,7 +352,7 @@ class AnalyticSolver(ABC):
         for i, _, _, revolute, _ in self._joint_table():
             diff = a[i] - b[i]
             if revolute:  # angles are compared modulo 2π: −π and π are one configuration
-                diff = (diff + math.pi) % _TWO_PI - math.pi
+                diff = (diff + math.pi) % math.tau - math.pi
             if abs(diff) > TOL_DEDUP:
                 return False
         return True

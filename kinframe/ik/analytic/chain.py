@@ -19,9 +19,10 @@ import numpy as np
 import pinocchio as pin
 
 from kinframe.ik.analytic.base import NoClosedFormError
+from kinframe.joints import Joint
 from kinframe.robot import Robot
 
-__all__ = ["PlanarChain", "PlanarJoint", "PlanarPlacement", "planar_chain"]
+__all__ = ["PlanarChain", "PlanarJoint", "PlanarPlacement", "joint_axis", "planar_chain"]
 
 # A rotation whose z column is this close to world z counts as a rotation about z.
 _TOL_AXIS = 1e-12
@@ -103,6 +104,16 @@ class PlanarChain:
         return np.array([j.q_index for j in self.joints], dtype=int)
 
 
+def joint_axis(model: pin.Model, joint: Joint) -> np.ndarray:
+    """The unit axis of a 1-DOF ``joint`` in its own frame, shape (3,): the rotation axis of a
+    revolute joint, the slide direction of a prismatic one (its motion subspace)."""
+    jm = model.joints[joint.index]
+    data = jm.createData()
+    jm.calc(data, pin.neutral(model))
+    S = np.asarray(data.S, dtype=float).reshape(6)
+    return S[3:] if joint.kind == "revolute" else S[:3]
+
+
 def planar_chain(robot: Robot, frame: str | None = None) -> PlanarChain:
     """The planar chain that moves ``frame``, read from the Pinocchio model.
 
@@ -112,19 +123,20 @@ def planar_chain(robot: Robot, frame: str | None = None) -> PlanarChain:
             names it).
     """
     model = robot.model
-    frame = robot.default_frame if frame is None else frame
-    pin_frame = model.frames[robot.frame_id(frame)]
-    chain_ids = list(model.supports[pin_frame.parentJoint])[1:]  # base outward, minus the world (0)
-
+    chain = robot.chain(frame)
+    pin_frame = model.frames[chain.frame_id]
     joints, placements, height = [], [], 0.0
-    for jid in chain_ids:
-        name = model.names[jid]
-        placement, dz = _planar_placement(model.jointPlacements[jid], robot.name, frame, name)
+    for joint in chain.joints:
+        placement, dz = _planar_placement(
+            model.jointPlacements[joint.index], robot.name, chain.frame, joint.name
+        )
         placements.append(placement)
         height += dz
-        joints.append(_planar_joint(model, jid, robot.name, frame))
-    tool, dz = _planar_placement(pin_frame.placement, robot.name, frame, f"frame {frame}")
-    return PlanarChain(frame, tuple(joints), tuple(placements), tool, height + dz)
+        joints.append(_planar_joint(model, joint, robot.name, chain.frame))
+    tool, dz = _planar_placement(
+        pin_frame.placement, robot.name, chain.frame, f"frame {chain.frame}"
+    )
+    return PlanarChain(chain.frame, tuple(joints), tuple(placements), tool, height + dz)
 
 
 def _planar_placement(
@@ -139,32 +151,20 @@ def _planar_placement(
     return PlanarPlacement(math.atan2(R[1, 0], R[0, 0]), np.array(t[:2], dtype=float)), t[2]
 
 
-def _planar_joint(model: pin.Model, jid: int, robot: str, frame: str) -> PlanarJoint:
-    joint = model.joints[jid]
-    name = model.names[jid]
-    kind_name = joint.shortname()
+def _planar_joint(model: pin.Model, joint: Joint, robot: str, frame: str) -> PlanarJoint:
     lower = float(model.lowerPositionLimit[joint.idx_q])
     upper = float(model.upperPositionLimit[joint.idx_q])
-    none = np.zeros(2)
-    if kind_name == "JointModelRZ":
-        return PlanarJoint(name, "R", joint.idx_q, 1.0, none, lower, upper)
-    if kind_name == "JointModelPX":
-        return PlanarJoint(name, "P", joint.idx_q, 1.0, np.array([1.0, 0.0]), lower, upper)
-    if kind_name == "JointModelPY":
-        return PlanarJoint(name, "P", joint.idx_q, 1.0, np.array([0.0, 1.0]), lower, upper)
-    if kind_name in ("JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"):
-        axis = np.asarray(joint.extract().axis, dtype=float)
-        if kind_name.startswith("JointModelR") and np.max(np.abs(np.abs(axis) - (0, 0, 1))) < (
-            _TOL_AXIS
-        ):
-            return PlanarJoint(name, "R", joint.idx_q, float(np.sign(axis[2])), none, lower, upper)
-        if kind_name.startswith("JointModelP") and abs(axis[2]) < _TOL_AXIS:
-            return PlanarJoint(
-                name, "P", joint.idx_q, 1.0, axis[:2] / np.linalg.norm(axis[:2]), lower, upper
-            )
+    if joint.kind in ("revolute", "prismatic"):
+        axis = joint_axis(model, joint)
+        if joint.kind == "revolute" and np.max(np.abs(np.abs(axis) - (0, 0, 1))) < _TOL_AXIS:
+            sign = float(np.sign(axis[2]))
+            return PlanarJoint(joint.name, "R", joint.idx_q, sign, np.zeros(2), lower, upper)
+        if joint.kind == "prismatic" and abs(axis[2]) < _TOL_AXIS:
+            slide = axis[:2] / np.linalg.norm(axis[:2])
+            return PlanarJoint(joint.name, "P", joint.idx_q, 1.0, slide, lower, upper)
     raise NoClosedFormError(
         robot,
         frame,
-        f"joint {name!r} ({kind_name.removeprefix('JointModel')}) is neither a rotation about z "
-        f"nor a slide in the x-y plane",
+        f"joint {joint.name!r} ({joint.kind}) is neither a rotation about z nor a slide in the "
+        "x-y plane",
     )

@@ -12,11 +12,13 @@ all moving in the world x–y plane (see :mod:`kinframe.ik.analytic.chain`):
 
 Link lengths and joint offsets come from the Pinocchio model. :func:`two_link_ik` is the Figure
 3.9 algorithm with its intermediate quantities; :func:`planar_2r_ik_batch` is its vectorised form.
+A goal with an end orientation φ is built by :func:`planar_target`.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,12 +30,16 @@ from kinframe.ik.analytic.base import (
     AnalyticSolver,
     Branch,
     ClosedForm,
+    FreeAngle,
     NoClosedFormError,
     wrap_angle,
 )
 from kinframe.ik.analytic.chain import PlanarChain, PlanarPlacement, planar_chain
-from kinframe.ik.base import Target
+from kinframe.ik.analytic.gripper import RhinoTarget
+from kinframe.ik.base import IKReason, Target
+from kinframe.ik.inputs import IKInput, IKInputError
 from kinframe.robot import Robot
+from kinframe.transforms import rotation_matrix
 
 __all__ = [
     "FAMILY_SIZE",
@@ -43,6 +49,7 @@ __all__ = [
     "PlanarSolver",
     "TwoLinkIK",
     "planar_2r_ik_batch",
+    "planar_target",
     "two_link_ik",
 ]
 
@@ -55,6 +62,37 @@ REL_TOL_BOUNDARY = 1e-13
 #: An end orientation within this angle [rad] of the goal is reached.
 TOL_ORIENTATION = 1e-6
 
+_FREE_PHI = FreeAngle(
+    "phi",
+    sampled="end orientations φ",
+    redundancy="a 3R chain is redundant for a position goal",
+    needs=IKInput.PHI,
+)
+
+
+def planar_target(position: Sequence[float] | np.ndarray, phi: float) -> Target:
+    """A goal for a planar chain: the frame at ``position`` [m] with end orientation ``phi``.
+
+    Args:
+        position: world (x, y) or (x, y, z) [m]; z must be the chain's plane height.
+        phi: the world angle [rad] of the frame's x axis about the world z axis.
+
+    Returns:
+        A :class:`~kinframe.ik.Target` with ``rotation = Rz(phi)``, which every solver takes
+        (:meth:`PlanarSolver.end_angle` reads φ back).
+
+    Raises:
+        KinframeError: ``phi`` is not a finite number, or ``position`` is not a finite 2- or
+            3-vector.
+    """
+    try:
+        angle = float(phi)
+    except (TypeError, ValueError):
+        raise KinframeError(f"planar_target: phi is an angle [rad], got {phi!r}") from None
+    if not math.isfinite(angle):
+        raise KinframeError(f"planar_target: phi must be finite [rad], got {angle}")
+    return Target(np.asarray(position, dtype=float), rotation=rotation_matrix("z", angle))
+
 
 @dataclass(frozen=True)
 class TwoLinkIK:
@@ -66,7 +104,7 @@ class TwoLinkIK:
     boundary (r = l1 + l2 or r = |l1 − l2|) the branches are one (s2 = 0, c2 = ±1): beyond it
     by at most ``tol`` [m], or inside it by at most :data:`REL_TOL_BOUNDARY` (l1 + l2), the
     rounding noise of r. Out of reach, or at the base when l1 = l2, the tuples are empty and
-    :attr:`reason` says why.
+    :attr:`reason` and :attr:`detail` say why.
 
     Attributes:
         x, y: the target [m] in the arm's base frame.
@@ -80,7 +118,9 @@ class TwoLinkIK:
         alpha: atan2(k2, k1) per branch [rad].
         theta1: atan2(y, x) − α per branch [rad] (not wrapped).
         labels: the branch names (``"elbow-down"``, ``"elbow-up"``, or the boundary's name).
-        reason: ``None``, or why there is no isolated solution.
+        reason: ``None``, :attr:`IKReason.OUT_OF_REACH`, or :attr:`IKReason.SINGULAR` (no
+            isolated solution).
+        detail: a sentence for a person about ``reason`` ("" when none).
     """
 
     x: float
@@ -96,7 +136,8 @@ class TwoLinkIK:
     alpha: tuple[float, ...] = ()
     theta1: tuple[float, ...] = ()
     labels: tuple[str, ...] = ()
-    reason: str | None = None
+    reason: IKReason | None = None
+    detail: str = ""
 
     @property
     def branches(self) -> list[tuple[float, float, str]]:
@@ -114,8 +155,8 @@ def two_link_ik(x: float, y: float, l1: float, l2: float, tol: float = TOL_POSIT
 
     Returns:
         The :class:`TwoLinkIK` record: two branches strictly inside the annulus
-        |l1 − l2| < r < l1 + l2, one on either boundary, none outside ("out of reach") or at
-        the base when l1 = l2 ("singular: infinitely many").
+        |l1 − l2| < r < l1 + l2, one on either boundary, none outside (out of reach) or at
+        the base when l1 = l2 (singular).
     """
     if not (l1 > 0 and l2 > 0):
         raise KinframeError(f"2R link lengths must be positive, got l1={l1}, l2={l2}")
@@ -123,17 +164,16 @@ def two_link_ik(x: float, y: float, l1: float, l2: float, tol: float = TOL_POSIT
     r = math.sqrt(r2)
     c2 = (r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
     outer, inner = l1 + l2, abs(l1 - l2)
-    reason = None
     if r <= tol and inner <= tol:
-        reason = (
-            "singular: infinitely many: the goal is at the base and l1 = l2, so every θ1 works "
-            "with θ2 = π"
-        )
-    elif r > outer + tol or r < inner - tol:
-        reason = f"out of reach: r = {r:.6g} m is outside the annulus [{inner:.6g}, {outer:.6g}] m"
-    if reason is not None:
-        return TwoLinkIK(x, y, l1, l2, r2, c2, reason=reason)
+        reason = IKReason.SINGULAR
+        detail = "the goal is at the base and l1 = l2, so every θ1 works with θ2 = π"
+        return TwoLinkIK(x, y, l1, l2, r2, c2, reason=reason, detail=detail)
+    if r > outer + tol or r < inner - tol:
+        detail = f"r = {r:.6g} m is outside the annulus [{inner:.6g}, {outer:.6g}] m"
+        return TwoLinkIK(x, y, l1, l2, r2, c2, reason=IKReason.OUT_OF_REACH, detail=detail)
     band = REL_TOL_BOUNDARY * (l1 + l2)
+    signs: tuple[float, ...]
+    labels: tuple[str, ...]
     if r >= outer - band:
         c2, signs, labels = 1.0, (1.0,), ("outer boundary",)
     elif r <= inner + band:
@@ -201,10 +241,9 @@ def planar_2r_ik_batch(
     np.subtract(base, alpha, out=down)
     np.negative(theta2, out=angles[:, 0, 1])
     angles[:, 1, 1] = theta2
-    two_pi = 2.0 * np.pi
     for theta1 in (up, down):  # base ± α lies in [−2π, 2π]: one turn at most
-        np.subtract(theta1, two_pi, out=theta1, where=theta1 > np.pi)
-        np.add(theta1, two_pi, out=theta1, where=theta1 < -np.pi)
+        np.subtract(theta1, math.tau, out=theta1, where=theta1 > np.pi)
+        np.add(theta1, math.tau, out=theta1, where=theta1 < -np.pi)
     angles[~ok] = np.nan
     return angles, np.repeat(ok[:, None], 2, axis=1)
 
@@ -221,12 +260,14 @@ class PlanarSolver(AnalyticSolver):
     URDF of such a chain works, with any link lengths and joint offsets.
 
     Targets: ``target.position`` [m] (its z must be the chain's plane height), and for the end
-    orientation φ [rad] (the world angle of the frame's x axis about z) either ``target.phi`` or
-    a ``target.rotation`` about z. ``R``, ``RP`` and ``RR`` chains cannot choose φ: with one,
-    the position solutions whose φ differs by more than :data:`TOL_ORIENTATION` are dropped
-    ("orientation not reachable" if none is left). An ``RRR`` chain needs φ: without it the
-    target has infinitely many solutions, and :data:`FAMILY_SIZE` samples of the self-motion
-    family (φ evenly spaced over the circle) are returned in ``details["family"]``.
+    orientation φ [rad] (the world angle of the frame's x axis about z) a ``target.rotation``
+    about z (:func:`planar_target` builds one); a rotation that tilts the z axis is not
+    reachable. ``R``, ``RP`` and ``RR`` chains cannot choose φ: with one, the position solutions
+    whose φ differs by more than :data:`TOL_ORIENTATION` are dropped (orientation not reachable
+    if none is left). An ``RRR`` chain needs φ: without it the target has infinitely many
+    solutions (:attr:`IKReason.SINGULAR`, ``needs`` :attr:`IKInput.PHI`), and
+    :data:`FAMILY_SIZE` samples of the self-motion family (φ evenly spaced over the circle) are
+    returned in ``family``.
 
     Args:
         robot: the robot.
@@ -275,14 +316,15 @@ class PlanarSolver(AnalyticSolver):
 
     # -- the closed forms -----------------------------------------------------------------------
     def closed_form(self, target: Target, q_ref: np.ndarray) -> ClosedForm:
-        phi, reason = self._goal_angle(target)
-        if reason is not None:
-            return ClosedForm(reason=reason)
+        phi, refused = self._goal_angle(target)
+        if refused is not None:
+            return refused
         height = self.chain.height
         if abs(target.position[2] - height) > TOL_POSITION:
             return ClosedForm(
-                reason=f"out of reach: target z = {target.position[2]:.6g} m, but the chain "
-                f"moves in the plane z = {height:.6g} m"
+                reason=IKReason.OUT_OF_REACH,
+                detail=f"target z = {target.position[2]:.6g} m, but the chain moves in the "
+                f"plane z = {height:.6g} m",
             )
         p = target.position[:2]
         if self.structure == "RRR":
@@ -300,28 +342,31 @@ class PlanarSolver(AnalyticSolver):
         if not matching:
             reached = ", ".join(f"{wrap_angle(self.end_angle(b.q)):.6g}" for b in found.branches)
             return ClosedForm(
-                reason=f"orientation not reachable: φ = {phi:.6g} rad was asked; at this "
-                f"position the {self.structure} chain ends at φ = {reached} rad"
+                reason=IKReason.ORIENTATION_UNREACHABLE,
+                detail=f"φ = {phi:.6g} rad was asked; at this position the {self.structure} "
+                f"chain ends at φ = {reached} rad",
             )
         return ClosedForm(matching, details=found.details)
 
-    def _goal_angle(self, target: Target) -> tuple[float | None, str | None]:
-        """The goal φ [rad] (or None), or the reason an orientation goal is impossible."""
-        if target.pitch is not None or target.roll is not None:
-            raise KinframeError(
+    def _goal_angle(self, target: Target) -> tuple[float | None, ClosedForm | None]:
+        """The goal φ [rad] read from the rotation (or None without one), or the answer to a
+        rotation that tilts the z axis."""
+        if isinstance(target, RhinoTarget):
+            raise IKInputError(
                 f"{self.robot.name}: pitch and roll describe the Rhino XR gripper; a planar "
-                f"chain takes target.phi [rad] or a rotation about z"
+                "chain takes ",
+                IKInput.PHI,
+                " [rad] or a rotation about z",
             )
-        if target.phi is not None and target.rotation is not None:
-            raise KinframeError("give either target.phi or target.rotation, not both")
-        if target.rotation is None:
-            return target.phi, None
         R = target.rotation
+        if R is None:
+            return None, None
         tilt = math.atan2(math.hypot(R[0, 2], R[1, 2]), R[2, 2])
         if tilt > TOL_ORIENTATION:
-            return None, (
-                f"orientation not reachable: the goal tilts the z axis by {tilt:.6g} rad; a "
-                f"planar chain only turns about z"
+            return None, ClosedForm(
+                reason=IKReason.ORIENTATION_UNREACHABLE,
+                detail=f"the goal tilts the z axis by {tilt:.6g} rad; a planar chain only turns "
+                f"about z",
             )
         return math.atan2(R[1, 0], R[0, 0]), None
 
@@ -337,8 +382,9 @@ class PlanarSolver(AnalyticSolver):
         r = math.hypot(d[0], d[1])
         if abs(r - tool.length) > TOL_POSITION:
             return ClosedForm(
-                reason=f"out of reach: r = {r:.6g} m from the joint; the reachable set is the "
-                f"circle r = {tool.length:.6g} m"
+                reason=IKReason.OUT_OF_REACH,
+                detail=f"r = {r:.6g} m from the joint; the reachable set is the circle "
+                f"r = {tool.length:.6g} m",
             )
         theta = joint.sign * (math.atan2(d[1], d[0]) - tool.direction - base.angle)
         return ClosedForm((Branch(self._q(q_ref, (theta,)), "circle"),))
@@ -370,15 +416,16 @@ class PlanarSolver(AnalyticSolver):
             inner = float(np.linalg.norm(c + closest * w)) if math.isfinite(closest) else 0.0
             outer = max(reach) if len(reach) == 2 else math.inf
             return ClosedForm(
-                reason=f"out of reach: r = {r:.6g} m is outside the reachable annulus "
-                f"[{inner:.6g}, {outer:.6g}] m ({slide.name} travels [{lo:.6g}, {hi:.6g}] m)"
+                reason=IKReason.OUT_OF_REACH,
+                detail=f"r = {r:.6g} m is outside the reachable annulus [{inner:.6g}, "
+                f"{outer:.6g}] m ({slide.name} travels [{lo:.6g}, {hi:.6g}] m)",
             )
         branches = []
         for k, s in enumerate(travel):
             v = c + s * w
             if math.hypot(v[0], v[1]) <= TOL_POSITION:
                 return ClosedForm(
-                    reason="singular: infinitely many: the goal is on the revolute axis"
+                    reason=IKReason.SINGULAR, detail="the goal is on the revolute axis"
                 )
             theta = rev.sign * (math.atan2(d[1], d[0]) - math.atan2(v[1], v[0]) - base.angle)
             label = "slide" if len(travel) == 1 else ("slide+", "slide-")[k]
@@ -408,11 +455,11 @@ class PlanarSolver(AnalyticSolver):
     def _rr(self, p: np.ndarray, q_ref: np.ndarray) -> ClosedForm:
         sol, angles = self._two_link(p, self.chain.tool)
         details = {"two_link": sol}
-        if sol.reason and sol.reason.startswith("singular"):
+        if sol.reason is IKReason.SINGULAR:
             family = self._origin_family(self.chain.tool, q_ref, ())
-            return ClosedForm(reason=sol.reason, family=family, details=details)
+            return ClosedForm(reason=sol.reason, detail=sol.detail, family=family, details=details)
         branches = tuple(Branch(self._q(q_ref, (a, b)), label) for a, b, label in angles)
-        return ClosedForm(branches, reason=sol.reason, details=details)
+        return ClosedForm(branches, reason=sol.reason, detail=sol.detail, details=details)
 
     def _origin_family(
         self, tip: PlanarPlacement, q_ref: np.ndarray, rest: tuple[float, ...]
@@ -431,8 +478,10 @@ class PlanarSolver(AnalyticSolver):
         wrist = p - _rot2(phi - chain.tool.angle, chain.tool.xy)
         sol, angles = self._two_link(wrist, chain.placements[2])
         details = {"two_link": sol, "wrist": wrist}
-        if sol.reason:
-            return ClosedForm(reason=f"{sol.reason} (wrist point)", details=details)
+        if sol.reason is not None:
+            return ClosedForm(
+                reason=sol.reason, detail=f"{sol.detail} (wrist point)", details=details
+            )
         j1, j2, j3 = chain.joints
         offsets = sum(pl.angle for pl in chain.placements) + chain.tool.angle
         branches = tuple(
@@ -452,13 +501,7 @@ class PlanarSolver(AnalyticSolver):
         outer, inner = sum(lengths), max(0.0, 2.0 * max(lengths) - sum(lengths))
         if r > outer + TOL_POSITION or r < inner - TOL_POSITION:
             return ClosedForm(
-                reason=f"out of reach: r = {r:.6g} m is outside the annulus "
-                f"[{inner:.6g}, {outer:.6g}] m"
+                reason=IKReason.OUT_OF_REACH,
+                detail=f"r = {r:.6g} m is outside the annulus [{inner:.6g}, {outer:.6g}] m",
             )
-        return self._free_angle_family(
-            lambda phi: self._rrr(p, phi, q_ref),
-            "phi",
-            sampled="end orientations φ",
-            samples="end orientations",
-            redundancy="a 3R chain is redundant for a position goal",
-        )
+        return self._free_angle_family(lambda phi: self._rrr(p, phi, q_ref), _FREE_PHI)

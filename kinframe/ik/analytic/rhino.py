@@ -35,13 +35,13 @@ shoulder–wrist line).
 **Angles.** A finite pitch or roll of any size is wrapped into [−π, π] first, through
 ``atan2(sin, cos)``: the library sine and cosine reduce their argument exactly, while
 ``θ − 2πk`` in floating point loses every digit for huge θ (at 10³⁰⁸ the float 2π alone is off
-by about 10²⁹¹ turns). A non-finite angle is refused by :class:`~kinframe.ik.base.Target`.
+by about 10²⁹¹ turns). A non-finite angle is refused by :func:`rhino_target`.
 
 **FK check.** Every branch the closed form builds is checked by Pinocchio FK before it is
 returned (as a solution, a rejected branch, a family member or a nearest solution): a branch
 that misses the tool point by more than :data:`FK_CHECK_POSITION` or the orientation by more
 than :data:`FK_CHECK_ORIENTATION` is dropped and listed in ``details["unverified"]``; when every
-branch fails, the reason is "did not converge".
+branch fails, the reason is :attr:`~kinframe.ik.IKReason.NOT_CONVERGED`.
 
 Waist singularity: on the waist axis (x = y = 0) the waist angle is free. The solver keeps the
 waist angle of ``q_ref`` (its direction is u; only the front branches are formed) and sets
@@ -52,21 +52,35 @@ the waist direction there.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
-from kinframe.exceptions import KinframeError
 from kinframe.ik.analytic.base import (
+    FAMILY_SIZE,
     TOL_POSITION,
     AnalyticSolver,
     Branch,
     ClosedForm,
+    FreeAngle,
     NoClosedFormError,
 )
-from kinframe.ik.analytic.planar import FAMILY_SIZE, two_link_ik
-from kinframe.ik.base import Target
+from kinframe.ik.analytic.chain import joint_axis
+from kinframe.ik.analytic.gripper import (
+    RhinoTarget,
+    cross,
+    nearest_reachable_rotation,
+    pitch_roll_of,
+    pitch_roll_rotation,
+    rhino_target,
+    rotation_angle,
+    wrapped,
+)
+from kinframe.ik.analytic.planar import two_link_ik
+from kinframe.ik.base import IKReason, Target
+from kinframe.ik.inputs import IKInput
 from kinframe.robot import Robot
 
 __all__ = [
@@ -74,10 +88,12 @@ __all__ = [
     "FK_CHECK_POSITION",
     "ORIENTATION_RESIDUAL_TOL",
     "RhinoDH",
+    "RhinoTarget",
     "RhinoXRSolver",
     "gripper_pitch_roll",
     "nearest_reachable_rotation",
     "pitch_roll_rotation",
+    "rhino_target",
 ]
 
 #: A goal rotation farther than this [rad] from every reachable one is "orientation not reachable".
@@ -91,6 +107,12 @@ FK_CHECK_ORIENTATION = 1e-6
 _TOL_MODEL = 1e-9
 _Z = np.array([0.0, 0.0, 1.0])
 _RX_MINUS_HALF_PI = pin.utils.rotate("x", -math.pi / 2)
+_FREE_PITCH = FreeAngle(
+    "pitch",
+    sampled="gripper pitches",
+    redundancy="a 5-DOF arm leaves the gripper pitch free for a position goal",
+    needs=IKInput.PITCH,
+)
 
 
 @dataclass(frozen=True)
@@ -120,102 +142,49 @@ def _e(theta: float) -> np.ndarray:
     return np.array([math.cos(theta), math.sin(theta)])
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    # np.cross costs ~10 µs on 3-vectors; this is the same product.
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
+def _elbow(label: str, theta3: float, sign: float) -> str:
+    """The name of a shoulder-elbow branch of the front (``sign`` +1) or back (−1) side."""
+    if "boundary" in label:
+        return label
+    # In (radial, down) coordinates θ3 > 0 puts the elbow above the line from the shoulder to
+    # the wrist on the front branch, below it on the back one.
+    return "elbow-up" if (theta3 > 0) == (sign > 0) else "elbow-down"
 
 
-def pitch_roll_rotation(u: np.ndarray, pitch: float, roll: float) -> np.ndarray:
-    """The tool rotation (3×3, waist-base frame) of a gripper pitch and roll [rad].
+class _Plane(NamedTuple):
+    """The arm's vertical plane through a goal, in the waist-base frame.
 
-    Args:
-        u: horizontal unit vector from the waist axis toward the tool, shape (2,) or (3,).
-        pitch, roll: as defined in the module docstring.
+    Attributes:
+        p: the tool point [m].
+        u: the horizontal unit vector from the waist axis toward ``p``, shape (2,); on the
+            waist axis, the waist direction.
+        on_axis: ``p`` is on the waist axis (its waist angle is free).
     """
-    u3 = np.array([u[0], u[1], 0.0])
-    a = math.cos(pitch) * u3 - math.sin(pitch) * _Z
-    x_ref = math.sin(pitch) * u3 + math.cos(pitch) * _Z
-    y_ref = _cross(a, x_ref)
-    x = math.cos(roll) * x_ref + math.sin(roll) * y_ref
-    return np.column_stack((x, _cross(a, x), a))
 
-
-def _wrapped(angle: float | None) -> float | None:
-    """``angle`` [rad] wrapped into [−π, π]; unchanged when it already is (or is ``None``)."""
-    if angle is None or -math.pi <= angle <= math.pi:
-        return angle
-    # sin and cos reduce their argument exactly (θ − 2πk in floats does not, for huge θ).
-    return math.atan2(math.sin(angle), math.cos(angle))
-
-
-def _rotation_angle(R_a: np.ndarray, R_b: np.ndarray) -> float:
-    """Angle [rad] of the rotation between two rotation matrices (robust near 0 and π)."""
-    # atan2 of the sine and cosine parts, unlike acos((trace − 1) / 2), keeps its precision.
-    D = R_a.T @ R_b
-    sine = 0.5 * math.sqrt(
-        (D[2, 1] - D[1, 2]) ** 2 + (D[0, 2] - D[2, 0]) ** 2 + (D[1, 0] - D[0, 1]) ** 2
-    )
-    return math.atan2(sine, 0.5 * (D[0, 0] + D[1, 1] + D[2, 2] - 1.0))
-
-
-def _pitch_roll(R: np.ndarray, u: np.ndarray) -> tuple[float, float]:
-    u3 = np.array([u[0], u[1], 0.0])
-    a = R[:, 2]
-    pitch = math.atan2(-a[2], float(a @ u3))
-    x_ref = math.sin(pitch) * u3 + math.cos(pitch) * _Z
-    y_ref = _cross(a, x_ref)
-    return pitch, math.atan2(float(R[:, 0] @ y_ref), float(R[:, 0] @ x_ref))
-
-
-def nearest_reachable_rotation(R: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, float]:
-    """The rotation nearest to ``R`` whose approach axis (z) lies in the vertical plane of ``u``.
-
-    A 5-DOF arm reaches exactly the rotations whose approach axis a is perpendicular to the
-    plane normal n = z × u. Turning a by δ moves it by at most δ, so the nearest such rotation
-    (in rotation angle) tilts a straight onto its projection on the plane, about a × n: the
-    residual is δ = asin|a · n|. When a is along n every direction of the plane is as near; the
-    rotation by π/2 about u is chosen.
-
-    Args:
-        R: goal rotation (3×3) in the waist-base frame.
-        u: horizontal unit vector spanning the plane with z, shape (2,) or (3,).
-
-    Returns:
-        ``(R_nearest, residual)`` with the residual angle [rad].
-    """
-    u3 = np.array([u[0], u[1], 0.0])
-    n = _cross(_Z, u3)
-    a = R[:, 2]
-    s = float(a @ n)
-    residual = math.asin(min(1.0, abs(s)))
-    projected = a - s * n
-    norm = float(np.linalg.norm(projected))
-    if norm < 1e-12:
-        return pin.exp3(u3 * (math.pi / 2)) @ R, residual
-    axis = _cross(a, projected / norm)
-    if np.linalg.norm(axis) < 1e-15:
-        return R.copy(), residual
-    return pin.exp3(axis / np.linalg.norm(axis) * residual) @ R, residual
+    p: np.ndarray
+    u: np.ndarray
+    on_axis: bool
 
 
 class RhinoXRSolver(AnalyticSolver):
     """Every closed-form solution of the Rhino XR arm for a tool pose (homework 9).
 
-    Targets (world frame): ``target.position`` [m] of the tool point with
+    Targets (world frame): the tool point ``target.position`` [m] with
 
-    * ``target.pitch`` and ``target.roll`` [rad] (module docstring). Without ``roll``, the wrist
-      roll keeps its ``q_ref`` value. Without ``pitch``, a 5-DOF position goal has infinitely
-      many solutions: the reason is "singular: infinitely many" and ``details["family"]``
-      samples :data:`FAMILY_SIZE` pitches.
+    * the gripper pitch and roll [rad] of a :func:`rhino_target` (module docstring). Without
+      the roll, the wrist roll keeps its ``q_ref`` value. Without the pitch, a 5-DOF position
+      goal has infinitely many solutions: the reason is :attr:`~kinframe.ik.IKReason.SINGULAR`
+      (``needs`` :attr:`~kinframe.ik.IKInput.PITCH`) and ``family`` samples
+      :data:`FAMILY_SIZE` pitches.
     * or ``target.rotation`` (3×3): the arm only reaches orientations whose approach axis lies
       in the vertical plane through the waist axis and the target. The solver uses the
       **nearest reachable orientation** (:func:`nearest_reachable_rotation`) and reports the
       residual angle in ``details["orientation_residual"]``. Above
-      :data:`ORIENTATION_RESIDUAL_TOL` the reason is "orientation not reachable" and the
-      solutions for the nearest orientation are in ``details["nearest"]`` (never in
-      ``solutions``, so a caller cannot move to a wrong orientation by mistake).
+      :data:`ORIENTATION_RESIDUAL_TOL` the reason is
+      :attr:`~kinframe.ik.IKReason.ORIENTATION_UNREACHABLE`; the solution for the nearest
+      orientation closest to ``q_ref`` is ``best`` and all of them are in
+      ``details["nearest"]`` (never in ``solutions``, so a caller cannot move to a wrong
+      orientation by mistake).
 
     The gripper joint (and any joint outside the chain) keeps its ``q_ref`` value.
 
@@ -242,96 +211,87 @@ class RhinoXRSolver(AnalyticSolver):
         M = self._base_inv * pin.SE3(T_world[:3, :3].copy(), T_world[:3, 3].copy())
         return M.translation.copy(), M.rotation.copy()
 
-    def _direction(self, p: np.ndarray, waist: float) -> tuple[np.ndarray, bool]:
-        """u: the horizontal direction to ``p``, or the waist direction on the waist axis."""
+    @staticmethod
+    def _plane(p: np.ndarray, waist: float) -> _Plane:
+        """The vertical plane through ``p`` (waist-base frame), or through the waist direction
+        ``waist`` [rad] when ``p`` is on the waist axis."""
         rho = math.hypot(p[0], p[1])
         if rho > TOL_POSITION:
-            return np.array([p[0] / rho, p[1] / rho]), False
-        return _e(waist), True
+            return _Plane(p, np.array([p[0] / rho, p[1] / rho]), False)
+        return _Plane(p, _e(waist), True)
 
     def pitch_roll(self, q: np.ndarray) -> tuple[float, float]:
         """Gripper (pitch, roll) [rad] at ``q`` from Pinocchio FK (module docstring)."""
         q = self.robot.check_q(q)
         p, R = self._local(self.robot.fk(q, self.frame))
-        u, _ = self._direction(p, q[self._indices[0]])
-        return _pitch_roll(R, u)
+        return pitch_roll_of(R, self._plane(p, q[self._indices[0]]).u)
 
     def orientation_error(self, q: np.ndarray, target: Target) -> float:
         """Rotation angle [rad] between the tool at ``q`` and the goal; with a pitch but no
         roll, the angle between the approach axes."""
-        if target.rotation is not None or target.pitch is None:
+        if not isinstance(target, RhinoTarget) or target.pitch is None:
             return super().orientation_error(q, target)
         _, R = self._local(self.robot.fk(q, self.frame))
-        u, _ = self._direction(self._base_inv.act(target.position), q[self._indices[0]])
+        u = self._plane(self._base_inv.act(target.position), q[self._indices[0]]).u
         goal = pitch_roll_rotation(u, target.pitch, 0.0 if target.roll is None else target.roll)
         if target.roll is None:
             a, b = goal[:, 2], R[:, 2]
-            return math.atan2(float(np.linalg.norm(_cross(a, b))), float(a @ b))
+            return math.atan2(float(np.linalg.norm(cross(a, b))), float(a @ b))
         return float(np.linalg.norm(pin.log3(goal.T @ R)))
 
     # -- the closed form ------------------------------------------------------------------------
     def closed_form(self, target: Target, q_ref: np.ndarray) -> ClosedForm:
+        p = self._base_inv.act(target.position)
+        if target.rotation is not None:
+            return self._rotation_goal(p, target.rotation, q_ref)
+        plane = self._plane(p, q_ref[self._indices[0]])
+        if not isinstance(target, RhinoTarget):
+            return self._pitch_family(plane, None, q_ref)
         # Huge angles are wrapped first: the geometry below forms θ234 = pitch − π/2, which in
         # floating point is pitch itself once |pitch| ≫ 1 (10³⁰⁸ missed the tool by 0.29 m).
-        if target.pitch is not None or target.roll is not None:
-            target = replace(target, pitch=_wrapped(target.pitch), roll=_wrapped(target.roll))
-        if target.phi is not None:
-            raise KinframeError(
-                f"{self.robot.name}: target.phi is for planar robots; give the Rhino "
-                f"target.pitch and target.roll, or a target.rotation"
-            )
-        if target.rotation is not None and (target.pitch is not None or target.roll is not None):
-            raise KinframeError("give either target.rotation or target.pitch/roll, not both")
-        p = self._base_inv.act(target.position)
+        pitch, roll = wrapped(target.pitch), wrapped(target.roll)
+        if pitch is None:
+            return self._pitch_family(plane, roll, q_ref)
+        return self._branches(plane, pitch, roll, q_ref)
+
+    def _rotation_goal(self, p: np.ndarray, rotation: np.ndarray, q_ref: np.ndarray) -> ClosedForm:
+        """The branches for the reachable rotation nearest to ``rotation`` (world frame)."""
+        R = self._base.rotation.T @ rotation
         waist_ref = q_ref[self._indices[0]]
-        if target.rotation is not None:
-            R = self._base.rotation.T @ target.rotation
-            approach = R[:2, 2]
-            if math.hypot(p[0], p[1]) <= TOL_POSITION and np.linalg.norm(approach) > 1e-9:
-                # On the waist axis, turn the waist so that its plane holds the approach axis.
-                waist_ref = math.atan2(approach[1], approach[0])
-            u, on_axis = self._direction(p, waist_ref)
-            R_near, residual = nearest_reachable_rotation(R, u)
-            pitch, roll = _pitch_roll(R_near, u)
-            found = self._branches(p, u, on_axis, pitch, roll, q_ref)
-            details = {
-                **found.details,
-                "orientation_residual": residual,
-                "pitch": pitch,
-                "roll": roll,
-            }
-            if residual > ORIENTATION_RESIDUAL_TOL:
-                return ClosedForm(
-                    reason=f"orientation not reachable: the nearest reachable orientation is "
-                    f"{residual:.6g} rad away (the approach axis must lie in the arm's "
-                    f"vertical plane); its solutions are in details['nearest']",
-                    nearest=found.branches,
-                    details=details,
-                )
-            return ClosedForm(found.branches, found.reason, found.family, details=details)
-        u, on_axis = self._direction(p, waist_ref)
-        if target.pitch is None:
-            return self._pitch_family(p, u, on_axis, target.roll, q_ref)
-        return self._branches(p, u, on_axis, target.pitch, target.roll, q_ref)
+        approach = R[:2, 2]
+        if math.hypot(p[0], p[1]) <= TOL_POSITION and np.linalg.norm(approach) > 1e-9:
+            # On the waist axis, turn the waist so that its plane holds the approach axis.
+            waist_ref = math.atan2(approach[1], approach[0])
+        plane = self._plane(p, waist_ref)
+        R_near, residual = nearest_reachable_rotation(R, plane.u)
+        pitch, roll = pitch_roll_of(R_near, plane.u)
+        found = self._branches(plane, pitch, roll, q_ref)
+        details = {**found.details, "orientation_residual": residual, "pitch": pitch, "roll": roll}
+        if residual > ORIENTATION_RESIDUAL_TOL:
+            return ClosedForm(
+                reason=IKReason.ORIENTATION_UNREACHABLE,
+                detail=f"the nearest reachable orientation is {residual:.6g} rad away (the "
+                f"approach axis must lie in the arm's vertical plane)",
+                nearest=found.branches,
+                details=details,
+            )
+        return ClosedForm(
+            found.branches, found.reason, found.detail, family=found.family, details=details
+        )
 
     def _branches(
-        self,
-        p: np.ndarray,
-        u: np.ndarray,
-        on_axis: bool,
-        pitch: float,
-        roll: float | None,
-        q_ref: np.ndarray,
+        self, plane: _Plane, pitch: float, roll: float | None, q_ref: np.ndarray
     ) -> ClosedForm:
         dh = self.dh
+        p, u = plane.p, plane.u
         rho = float(p[:2] @ u)
         front = math.atan2(u[1], u[0])
-        sides = (
-            [("front", front, 1.0)]
-            if on_axis
-            else [("front", front, 1.0), ("back", front + math.pi, -1.0)]
-        )
-        branches, family, reasons, wrists = [], [], [], {}
+        sides = [("front", front, 1.0)]
+        if not plane.on_axis:
+            sides.append(("back", front + math.pi, -1.0))
+        branches: list[Branch] = []
+        family: list[Branch] = []
+        reasons, wrists = [], {}
         for side, waist, sign in sides:
             # The radial axis x1 is ±u: the back branch sees the target at −ρ and the approach
             # axis mirrored, hence θ234 = π/2 − pitch and the roll turned by π.
@@ -350,25 +310,22 @@ class RhinoXRSolver(AnalyticSolver):
 
             angles = (waist, theta234, theta5)
             sol = two_link_ik(float(wrist[0]), float(wrist[1]), dh.a2, dh.a3)
-            if sol.reason and sol.reason.startswith("singular"):
+            if sol.reason is IKReason.SINGULAR:
                 # The wrist is on the shoulder axis (a2 = a3, elbow folded): θ2 is free.
                 family.extend(
                     Branch(self._config(q_ref, angles, float(t2), math.pi), f"{side}/folded")
                     for t2 in np.linspace(-math.pi, math.pi, FAMILY_SIZE, endpoint=False)
                 )
-            elif sol.reason:
-                reasons.append(f"{side}: {sol.reason}")
-            for theta2, theta3, label in sol.branches:
-                if "boundary" in label:
-                    name = label
-                else:
-                    # In (radial, down) coordinates θ3 > 0 puts the elbow above the line from
-                    # the shoulder to the wrist on the front branch, below it on the back one.
-                    name = "elbow-up" if (theta3 > 0) == (sign > 0) else "elbow-down"
-                branches.append(
-                    Branch(self._config(q_ref, angles, theta2, theta3), f"{side}/{name}")
+            elif sol.reason is not None:
+                reasons.append(f"{side}: {sol.reason}: {sol.detail}")
+            branches.extend(
+                Branch(
+                    self._config(q_ref, angles, theta2, theta3),
+                    f"{side}/{_elbow(label, theta3, sign)}",
                 )
-        details = {"wrist": wrists, "waist_singular": on_axis}
+                for theta2, theta3, label in sol.branches
+            )
+        details: dict = {"wrist": wrists, "waist_singular": plane.on_axis}
         built = len(branches) + len(family)
         goal = pitch_roll_rotation(u, pitch, 0.0 if roll is None else roll)
         unverified: list[tuple[str, float, float]] = []
@@ -381,13 +338,15 @@ class RhinoXRSolver(AnalyticSolver):
         if built:
             _, miss, turn = min(unverified, key=lambda item: (item[1], item[2]))
             return ClosedForm(
-                reason=f"did not converge: none of the closed form's {built} branch(es) passes "
-                f"its FK check (the best misses the tool point by {miss:.3g} m and the "
-                f"orientation by {turn:.3g} rad)",
+                reason=IKReason.NOT_CONVERGED,
+                detail=f"none of the closed form's {built} branch(es) passes its FK check (the "
+                f"best misses the tool point by {miss:.3g} m and the orientation by "
+                f"{turn:.3g} rad)",
                 details=details,
             )
         return ClosedForm(
-            reason="out of reach: the wrist point is outside the shoulder-elbow annulus "
+            reason=IKReason.OUT_OF_REACH,
+            detail="the wrist point is outside the shoulder-elbow annulus "
             f"[{abs(dh.a2 - dh.a3):.6g}, {dh.a2 + dh.a3:.6g}] m ({'; '.join(reasons)})",
             details=details,
         )
@@ -408,10 +367,10 @@ class RhinoXRSolver(AnalyticSolver):
             reached, R = self._local(self.robot.fk(branch.q, self.frame))
             miss = math.dist(reached.tolist(), p.tolist())
             if with_roll:
-                turn = _rotation_angle(goal, R)
+                turn = rotation_angle(goal, R)
             else:
                 a, b = goal[:, 2], R[:, 2]
-                turn = math.atan2(float(np.linalg.norm(_cross(a, b))), float(a @ b))
+                turn = math.atan2(float(np.linalg.norm(cross(a, b))), float(a @ b))
             if miss <= FK_CHECK_POSITION and turn <= FK_CHECK_ORIENTATION:
                 kept.append(branch)
             else:
@@ -427,39 +386,34 @@ class RhinoXRSolver(AnalyticSolver):
         q[self._indices] = (waist, theta2, theta3, theta234 - theta2 - theta3, theta5)
         return q
 
-    def _pitch_family(
-        self, p: np.ndarray, u: np.ndarray, on_axis: bool, roll: float | None, q_ref: np.ndarray
-    ) -> ClosedForm:
+    def _pitch_family(self, plane: _Plane, roll: float | None, q_ref: np.ndarray) -> ClosedForm:
         dh = self.dh
-        rho = float(p[:2] @ u)
+        rho = float(plane.p[:2] @ plane.u)
         reach = math.hypot(dh.a4, dh.d5)
         inner, outer = abs(dh.a2 - dh.a3), dh.a2 + dh.a3
         # Over all pitches the wrist point sweeps a circle of radius |(a4, d5)| about the tool.
         reachable = False
-        for sign in (1.0,) if on_axis else (1.0, -1.0):
-            dist = math.hypot(sign * rho - dh.a1, dh.d1 - p[2])
+        for sign in (1.0,) if plane.on_axis else (1.0, -1.0):
+            dist = math.hypot(sign * rho - dh.a1, dh.d1 - plane.p[2])
             reachable |= dist - reach <= outer + TOL_POSITION and dist + reach >= inner - (
                 TOL_POSITION
             )
         if not reachable:
             return ClosedForm(
-                reason="out of reach: no gripper pitch brings the wrist point within the "
-                f"shoulder-elbow annulus [{inner:.6g}, {outer:.6g}] m"
+                reason=IKReason.OUT_OF_REACH,
+                detail="no gripper pitch brings the wrist point within the shoulder-elbow "
+                f"annulus [{inner:.6g}, {outer:.6g}] m",
             )
         return self._free_angle_family(
-            lambda pitch: self._branches(p, u, on_axis, pitch, roll, q_ref),
-            "pitch",
-            sampled="gripper pitches",
-            samples="pitches",
-            redundancy="a 5-DOF arm leaves the gripper pitch free for a position goal",
+            lambda pitch: self._branches(plane, pitch, roll, q_ref), _FREE_PITCH
         )
 
 
 def gripper_pitch_roll(robot: Robot, q: np.ndarray, frame: str = "tool") -> tuple[float, float]:
     """The gripper (pitch, roll) [rad] of a Rhino XR at ``q``, from Pinocchio FK.
 
-    ``RhinoXRSolver(robot).solve(Target(p, pitch=pitch, roll=roll))`` with these values (and
-    ``p`` the tool position) returns ``q`` among its solutions. See the module docstring for the
+    ``RhinoXRSolver(robot).solve(rhino_target(p, pitch, roll))`` with these values (and ``p``
+    the tool position) returns ``q`` among its solutions. See the module docstring for the
     definitions.
     """
     return RhinoXRSolver(robot, frame).pitch_roll(q)
@@ -468,21 +422,24 @@ def gripper_pitch_roll(robot: Robot, q: np.ndarray, frame: str = "tool") -> tupl
 def _read_geometry(robot: Robot, frame: str) -> tuple[np.ndarray, pin.SE3, RhinoDH]:
     """Joint indices, waist base placement and DH lengths of a Rhino-like chain."""
     model = robot.model
-    pin_frame = model.frames[robot.frame_id(frame)]
-    ids = list(model.supports[pin_frame.parentJoint])[1:]  # base outward, minus the world (0)
+    chain = robot.chain(frame)
+    pin_frame = model.frames[chain.frame_id]
 
     def fail(problem: str) -> NoClosedFormError:
         return NoClosedFormError(robot.name, frame, f"not a Rhino XR chain: {problem}")
 
-    kinds = [model.joints[j].shortname() for j in ids]
-    if kinds != ["JointModelRZ"] * 5:
-        names = ", ".join(
-            f"{model.names[j]} ({k.removeprefix('JointModel')})"
-            for j, k in zip(ids, kinds, strict=True)
+    about_z = [
+        j.kind == "revolute" and np.max(np.abs(joint_axis(model, j) - _Z)) < _TOL_MODEL
+        for j in chain.joints
+    ]
+    if len(about_z) != 5 or not all(about_z):
+        found = ", ".join(
+            f"{j.name} ({j.kind}{'' if z or j.kind != 'revolute' else ', not about z'})"
+            for j, z in zip(chain.joints, about_z, strict=True)
         )
-        raise fail(f"expected 5 revolute joints about their z axes, found: {names or 'none'}")
-    names = [model.names[j] for j in ids]
-    placements = [model.jointPlacements[j] for j in ids]
+        raise fail(f"expected 5 revolute joints about their z axes, found: {found or 'none'}")
+    names = list(chain.names)
+    placements = [model.jointPlacements[j.index] for j in chain.joints]
 
     def dh_row(index: int, alpha_rotation: np.ndarray, allow_d: bool) -> tuple[float, float]:
         # The URDF joint origin holds Tz(d) Tx(a) Rx(α) of the previous DH row.
@@ -519,5 +476,5 @@ def _read_geometry(robot: Robot, frame: str) -> tuple[np.ndarray, pin.SE3, Rhino
         float(tool.translation[2]),
         math.atan2(tool.rotation[1, 0], tool.rotation[0, 0]),
     )
-    indices = np.array([model.joints[j].idx_q for j in ids], dtype=int)
+    indices = np.array([j.idx_q for j in chain.joints], dtype=int)
     return indices, placements[0], dh

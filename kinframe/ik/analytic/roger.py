@@ -167,7 +167,7 @@ def point_to_eyes(robot: Robot, point: Sequence[float] | np.ndarray) -> np.ndarr
         v = o + lam * g
         theta = joint.sign * (math.atan2(d[1], d[0]) - math.atan2(v[1], v[0]) - pivot.angle)
         lo, hi = joint.lower, joint.upper
-        theta -= 2 * math.pi * round((theta - 0.5 * (lo + hi)) / (2 * math.pi))
+        theta -= math.tau * round((theta - 0.5 * (lo + hi)) / math.tau)
         if not lo - 1e-9 <= theta <= hi + 1e-9:
             raise VergenceError(
                 f"{frame} cannot fixate {p.tolist()}: it would need {joint.name} = {theta:.6g} "
