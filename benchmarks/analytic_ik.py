@@ -1,6 +1,7 @@
 """Closed-form IK speed: per-call time of the solver objects, and the batched 2R closed form.
 
 Run by hand:  python benchmarks/analytic_ik.py [--targets 5000] [--batch 1000000] [--seed 0]
+              python benchmarks/analytic_ik.py --ur5-only [--kernels both|native|pure]
 
 * scalar: ``solver.solve(target)`` through the :class:`~kinframe.ik.analytic.AnalyticSolver`
   object (wrapping into the limits, deduplication, sorting, Pinocchio FK of the best solution
@@ -9,13 +10,24 @@ Run by hand:  python benchmarks/analytic_ik.py [--targets 5000] [--batch 1000000
 * batched: :func:`~kinframe.ik.analytic.planar_2r_ik_batch` on ``--batch`` random goals in the
   square [-2.2, 2.2]² m (about 65 % reachable); the first call (which pays for allocating the
   output) and the best of five calls are reported.
+* UR5 closed form: ``kinframe.solve_ik(ur5, T)`` (the hot path: a 4×4 pose, the cached
+  subproblem solver, every solution) on ``--targets`` reachable poses, each call timed on its
+  own; the median and p95 [µs] of the best of three passes are reported. ``--kernels both``
+  (the default) measures it in two fresh interpreters, with the compiled kernels of
+  ``kinframe._native`` and with ``KINFRAME_PURE_PYTHON=1`` (their NumPy twins), and prints the
+  ratio; ``native`` or ``pure`` measures one in this process. Needs ``kinframe[fast-ik]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import os
 import platform
+import statistics
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -27,7 +39,9 @@ from kinframe.ik.analytic import (
     gripper_pitch_roll,
     look_and_touch,
     planar_2r_ik_batch,
+    planar_target,
     point_to_eyes,
+    rhino_target,
 )
 
 
@@ -37,10 +51,10 @@ def _targets(robot, n, rng, orientation):
         q = robot.random_configuration(rng)
         T = robot.fk(q)
         if orientation == "phi":
-            targets.append(Target(T[:3, 3], phi=math.atan2(T[1, 0], T[0, 0])))
+            targets.append(planar_target(T[:3, 3], math.atan2(T[1, 0], T[0, 0])))
         elif orientation == "pitch_roll":
             pitch, roll = gripper_pitch_roll(robot, q)
-            targets.append(Target(T[:3, 3], pitch=pitch, roll=roll))
+            targets.append(rhino_target(T[:3, 3], pitch, roll))
         else:
             targets.append(Target(T[:3, 3]))
     return targets
@@ -93,15 +107,94 @@ def batch_row(n, seed):
     return first, best, int(valid[:, 0].sum())
 
 
+def ur5_closed_form(n, seed):
+    """Median and p95 [µs] of ``solve_ik(ur5, T)`` over ``n`` reachable poses (the best of
+    three passes), the solutions found, and whether the compiled kernels were in use."""
+    from kinframe import _accel
+
+    ur5 = kinframe.load_robot("ur5")
+    rng = np.random.default_rng(seed)
+    poses = [ur5.fk(ur5.random_configuration(rng)).copy() for _ in range(n)]
+    solve, clock = kinframe.solve_ik, time.perf_counter_ns
+    result = solve(ur5, poses[0])  # builds and caches the solver
+    if result.method != "subproblem":
+        raise SystemExit("the UR5 closed form needs eaik: pip install 'kinframe[fast-ik]'")
+    best = None
+    for _ in range(3):
+        times, solutions = [], 0
+        for T in poses:
+            start = clock()
+            result = solve(ur5, T)
+            times.append(clock() - start)
+            solutions += len(result.solutions)
+        times.sort()
+        row = (statistics.median(times) / 1e3, times[int(0.95 * len(times))] / 1e3, solutions)
+        best = row if best is None or row[0] < best[0] else best
+    return {"median": best[0], "p95": best[1], "solutions": best[2], "native": _accel.NATIVE}
+
+
+def ur5_rows(n, seed, kernels):
+    """``ur5_closed_form`` for the kernels asked for, each ``both`` run in a fresh process."""
+    if kernels != "both":
+        return [ur5_closed_form(n, seed)]
+    rows = []
+    here = os.path.dirname(os.path.abspath(__file__))
+    for pure in ("0", "1"):
+        code = (
+            f"import json, sys; sys.path.insert(0, {here!r}); import analytic_ik; "
+            f"print(json.dumps(analytic_ik.ur5_closed_form({n}, {seed})))"
+        )
+        done = subprocess.run(
+            [sys.executable, "-c", code],
+            env={**os.environ, "KINFRAME_PURE_PYTHON": pure},
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        rows.append(json.loads(done.stdout.splitlines()[-1]))
+    return rows
+
+
+def print_ur5(rows, n):
+    print(f"UR5 closed form, solve_ik(ur5, T) on {n} reachable poses:")
+    print(f"  {'kernels':<26} {'median µs':>10} {'p95 µs':>8} {'solutions':>10}")
+    for row in rows:
+        name = "compiled (kinframe._native)" if row["native"] else "NumPy twins"
+        print(f"  {name:<26} {row['median']:>10.2f} {row['p95']:>8.2f} {row['solutions']:>10}")
+    if len(rows) == 2 and rows[0]["native"] and not rows[1]["native"]:
+        ratio = rows[1]["median"] / rows[0]["median"]
+        print(f"  pure / compiled: {ratio:.2f}× (median)")
+    elif len(rows) == 2:
+        print("  (kinframe._native is not built: both runs used the NumPy twins)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--targets", type=int, default=5000, help="goals per scalar solver")
     parser.add_argument("--batch", type=int, default=1_000_000, help="goals for the 2R batch")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--kernels",
+        choices=("both", "native", "pure"),
+        default="both",
+        help="UR5 closed form: both kernel sets (fresh processes), or this process's kernels "
+        "(native: as installed; pure: KINFRAME_PURE_PYTHON=1 must be set)",
+    )
+    parser.add_argument("--ur5-only", action="store_true", help="only the UR5 closed form")
     args = parser.parse_args()
+    pure_env = os.environ.get("KINFRAME_PURE_PYTHON", "").strip() not in ("", "0")
+    if args.kernels != "both" and pure_env != (args.kernels == "pure"):
+        raise SystemExit(
+            f"--kernels {args.kernels} needs KINFRAME_PURE_PYTHON={int(not pure_env)} in the "
+            f"environment (it is read when kinframe is imported), or --kernels both"
+        )
 
     print(f"kinframe {kinframe.__version__}, numpy {np.__version__}, Python "
           f"{platform.python_version()} on {platform.machine()}")  # fmt: skip
+    print()
+    print_ur5(ur5_rows(args.targets, args.seed, args.kernels), args.targets)
+    if args.ur5_only:
+        return
     print()
     print(f"{'robot':<16} {'goal':<22} {'targets':>8} {'µs/solve':>9} {'solved':>7}")
     for name, goal, n, us, solved in scalar_rows(args.targets, args.seed):

@@ -1,32 +1,33 @@
 /*
- * kinframe._native: the few hot paths where a Python call per NumPy operation costs more than
- * the arithmetic (a closed-form IK solve is a handful of µs; each NumPy call is 0.3–1 µs).
+ * kinframe._native: compiled twins of the pure array kernels of kinframe._accel, where a
+ * Python call per NumPy operation costs more than the arithmetic.
  *
  *   BranchSelector  turns the raw branches of a closed-form solver (an n×k array of joint
  *                   angles) into its solutions: each angle wrapped into its joint's 2π window,
  *                   branches outside the joint limits rejected (round-off past a limit clipped
  *                   onto it), coinciding branches merged, the rest ordered nearest a reference
  *                   first and written into full configurations.
- *   ClosedFormPath  the usual case of a closed-form solve in one call: the backend, the
- *                   selection, Pinocchio's FK check of the best solution and the result; any
- *                   other case goes to the solver's general (Python) path.
  *   pose_error      position [m] and rotation [rad] distance between two 4×4 poses.
  *   finite_vector   True for a 1-D float64 array of finite numbers (the hot-path q check).
  *
- * kinframe.ik.subproblem documents the conventions; tests/test_native.py checks every function
- * against a NumPy implementation of the same rules.
+ * The module is optional: kinframe._accel holds a NumPy twin of each function with the same
+ * signature, results and errors, and uses it when this module is not built (no compiler at
+ * install time) or KINFRAME_PURE_PYTHON=1. Only arithmetic on arrays lives here: no Python
+ * object of kinframe or of a solver backend is built or read. tests/test_native.py checks that
+ * both agree; kinframe.ik.subproblem documents the conventions.
  *
  * The API is private but safe on any input (tests/test_native_safety.py fuzzes it and runs it
- * under AddressSanitizer and UBSan): an object is usable only after a successful __init__ (a
- * ready flag every method checks), every index is range-checked at __init__ against the size
- * it indexes and index arrays must have an integer dtype, and an array is read only as an
- * aligned float64 array in native byte order (anything else is converted by PyArray_FROMANY or
- * refused). A ClosedFormPath refuses __init__ while one of its calls (which call back into
- * Python) runs, so no call sees its state replaced.
+ * under AddressSanitizer and UBSan): a BranchSelector is usable only after a successful
+ * __init__ (a ready flag every method checks), every index is range-checked at __init__
+ * against the size it indexes and index arrays must have an integer dtype, and an array is
+ * read only as an aligned float64 array in native byte order (anything else is converted by
+ * PyArray_FROMANY or refused).
  */
+/* Raised whenever the functions or their signatures change: kinframe._accel uses a build
+ * only when its API_VERSION matches (a stale in-place build falls back to the twins). */
+#define API_VERSION 2
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
-#include <structmember.h> /* T_OBJECT_EX: the slots of the result class */
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
 
@@ -197,16 +198,15 @@ pose_distance(PyObject *A_obj, PyObject *B_obj, double *position, double *orient
     return 0;
 }
 
-/* True when x is a 1-D float64 array of n finite numbers, C-contiguous, aligned and in native
+/* True when x is a 1-D float64 array of finite numbers, C-contiguous, aligned and in native
  * byte order (PyArray_ISCARRAY_RO checks all three): the array is read in place. */
 static int
-is_finite_vector(PyObject *x, npy_intp n)
+is_finite_vector(PyObject *x)
 {
     if (!PyArray_Check(x)) return 0;
     PyArrayObject *a = (PyArrayObject *)x;
     if (PyArray_TYPE(a) != NPY_DOUBLE || PyArray_NDIM(a) != 1 || !PyArray_ISCARRAY_RO(a))
         return 0;
-    if (n >= 0 && PyArray_DIM(a, 0) != n) return 0;
     const double *v = (const double *)PyArray_DATA(a);
     const npy_intp size = PyArray_DIM(a, 0);
     /* x − x is 0 for finite x and NaN for NaN or ±inf: one test for the whole sum. */
@@ -243,7 +243,7 @@ BranchSelector_dealloc(BranchSelector *self)
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
-/* A BranchSelector is immutable once initialised (a ClosedFormPath relies on its sizes), so
+/* A BranchSelector is immutable once initialised (its callers rely on its sizes), so
  * __init__ builds everything in locals, checks it, and stores it only when all is valid: a
  * failed __init__ leaves the object as new (unusable, and free to try __init__ again). */
 static int
@@ -299,7 +299,7 @@ BranchSelector_init(BranchSelector *self, PyObject *args, PyObject *kwds)
                 goto fail;
             }
         }
-        if (lo_obj == NULL || hi_obj == NULL) {
+        if (lo_obj == NULL || lo_obj == Py_None || hi_obj == NULL || hi_obj == Py_None) {
             PyErr_SetString(PyExc_ValueError, "limited columns need lower and upper limits");
             goto fail;
         }
@@ -385,11 +385,10 @@ as_branches(BranchSelector *self, PyObject *Q_obj)
 }
 
 /* The work of select(): a new list of solutions (NULL on error). Qa: from as_branches();
- * base: nq values; ref: k values or NULL (the origin); skip: NULL or one byte per row, rows
- * with a nonzero byte are left out (and not counted). */
+ * base: nq values; ref: k values or NULL (the origin). */
 static PyObject *
 select_rows(BranchSelector *self, PyArrayObject *Qa, const double *base, const double *ref,
-            const unsigned char *skip, Py_ssize_t *n_rejected, Py_ssize_t *n_dropped)
+            Py_ssize_t *n_rejected, Py_ssize_t *n_dropped)
 {
     const Py_ssize_t k = self->k, nq = self->nq;
     PyObject *solutions = NULL;
@@ -419,7 +418,6 @@ select_rows(BranchSelector *self, PyArrayObject *Qa, const double *base, const d
     const double tol_limit = self->tol_limit, tol_dedup = self->tol_dedup;
     Py_ssize_t m = 0, rejected = 0, dropped = 0;
     for (Py_ssize_t i = 0; i < n; i++) {
-        if (skip != NULL && skip[i]) continue;
         double *q = rows + m * k;
         int finite = 1;
         for (Py_ssize_t c = 0; c < k; c++) {
@@ -561,8 +559,8 @@ BranchSelector_select(BranchSelector *self, PyObject *const *args, Py_ssize_t na
     Py_ssize_t rejected, dropped;
     if (Qa != NULL) {
         solutions = select_rows(self, Qa, (const double *)PyArray_DATA(base),
-                                ref == NULL ? NULL : (const double *)PyArray_DATA(ref), NULL,
-                                &rejected, &dropped);
+                                ref == NULL ? NULL : (const double *)PyArray_DATA(ref), &rejected,
+                                &dropped);
         Py_DECREF(Qa);
     }
     Py_DECREF(base);
@@ -612,585 +610,6 @@ static PyTypeObject BranchSelectorType = {
 };
 
 /* ---------------------------------------------------------------------------------------- */
-/* ClosedFormPath                                                                           */
-
-typedef struct {
-    PyObject_HEAD
-    int ready;              /* set by a successful __init__ only; every method checks it */
-    Py_ssize_t busy;        /* calls running (they call back into Python): no __init__ then */
-    BranchSelector *selector;
-    /* the FK check: forward_kinematics(model, data, q); frame_placement(model, data,
-     * frame_id).homogeneous against the target, within tol */
-    PyObject *forward_kinematics, *frame_placement, *model, *data, *frame_id;
-    double tol;             /* an exact branch reproduces the target to this [m and rad] */
-    double tol_near;        /* a flagged branch farther than this [m] from the target is dropped */
-    PyObject *result_type;  /* the class of the result: a class with __slots__ */
-    Py_ssize_t field_offset[7]; /* where its fields live in an instance (RESULT_FIELDS) */
-    PyObject *method;       /* the result's method string */
-    PyObject *details;      /* template of the result's details dict (copied per result) */
-    /* solve(): backend(T) → an answer with the branch and flag attributes */
-    PyObject *backend, *branches_attr, *flags_attr;
-    PyObject *fallback;     /* fallback(target, q_ref, answer or None) → result */
-    PyArrayObject *neutral; /* the base configuration when q_ref is None */
-    PyArrayObject *neutral_ref; /* its chain angles, or NULL when they are all zero */
-} ClosedFormPath;
-
-static PyObject *s_solutions, *s_reason, *s_position_error, *s_orientation_error,
-    *s_iterations, *s_method, *s_details, *s_homogeneous, *s_backend_branches, *s_rejected,
-    *s_dropped, *s_q_ref, *zero;
-
-/* The fields of a result, in the order of field_offset. */
-static const char *RESULT_FIELDS[7] = {"solutions", "reason",     "position_error",
-                                       "orientation_error", "iterations", "method", "details"};
-enum { F_SOLUTIONS, F_REASON, F_POSITION, F_ORIENTATION, F_ITERATIONS, F_METHOD, F_DETAILS };
-
-/* The instance offsets of the result class's fields: each must be a __slots__ member of the
- * class itself or of one of its bases (an offset into its own layout), no two at one offset.
- * The class must be a plain Python class (object's __new__, no built-in base but object):
- * results are made by tp_alloc and filled in place, which is sound only for such a layout. */
-static int
-find_field_offsets(PyTypeObject *type, Py_ssize_t *offsets)
-{
-    int plain = type->tp_new == PyBaseObject_Type.tp_new && type->tp_itemsize == 0;
-    for (PyTypeObject *t = type; plain && t != &PyBaseObject_Type; t = t->tp_base)
-        plain = t != NULL && PyType_HasFeature(t, Py_TPFLAGS_HEAPTYPE) && t->tp_itemsize == 0;
-    if (!plain) {
-        PyErr_Format(PyExc_TypeError, "the result class %s must be a plain class with "
-                     "__slots__ (no built-in base but object, no __new__ of its own)",
-                     type->tp_name);
-        return -1;
-    }
-    for (int f = 0; f < 7; f++) {
-        PyObject *d = PyObject_GetAttrString((PyObject *)type, RESULT_FIELDS[f]);
-        if (d == NULL) {
-            if (!PyErr_ExceptionMatches(PyExc_AttributeError)) return -1;
-            PyErr_Clear();
-        }
-        int ok = d != NULL && Py_IS_TYPE(d, &PyMemberDescr_Type) &&
-                 ((PyMemberDescrObject *)d)->d_member->type == T_OBJECT_EX &&
-                 PyType_IsSubtype(type, PyDescr_TYPE(d));
-        if (ok) {
-            Py_ssize_t offset = ((PyMemberDescrObject *)d)->d_member->offset;
-            ok = offset >= (Py_ssize_t)sizeof(PyObject) &&
-                 offset + (Py_ssize_t)sizeof(PyObject *) <= type->tp_basicsize;
-            for (int g = 0; ok && g < f; g++) ok = offsets[g] != offset;
-            offsets[f] = offset;
-        }
-        Py_XDECREF(d);
-        if (!ok) {
-            PyErr_Format(PyExc_TypeError, "the result class %s needs a __slots__ field %s",
-                         type->tp_name, RESULT_FIELDS[f]);
-            return -1;
-        }
-    }
-    return 0;
-}
-
-static int
-ClosedFormPath_traverse(ClosedFormPath *self, visitproc visit, void *arg)
-{
-    Py_VISIT(self->selector);
-    Py_VISIT(self->forward_kinematics);
-    Py_VISIT(self->frame_placement);
-    Py_VISIT(self->model);
-    Py_VISIT(self->data);
-    Py_VISIT(self->frame_id);
-    Py_VISIT(self->result_type);
-    Py_VISIT(self->method);
-    Py_VISIT(self->details);
-    Py_VISIT(self->backend);
-    Py_VISIT(self->branches_attr);
-    Py_VISIT(self->flags_attr);
-    Py_VISIT(self->fallback);
-    Py_VISIT(self->neutral);
-    Py_VISIT(self->neutral_ref);
-    return 0;
-}
-
-static int
-ClosedFormPath_clear(ClosedFormPath *self)
-{
-    self->ready = 0;
-    Py_CLEAR(self->selector);
-    Py_CLEAR(self->forward_kinematics);
-    Py_CLEAR(self->frame_placement);
-    Py_CLEAR(self->model);
-    Py_CLEAR(self->data);
-    Py_CLEAR(self->frame_id);
-    Py_CLEAR(self->result_type);
-    Py_CLEAR(self->method);
-    Py_CLEAR(self->details);
-    Py_CLEAR(self->backend);
-    Py_CLEAR(self->branches_attr);
-    Py_CLEAR(self->flags_attr);
-    Py_CLEAR(self->fallback);
-    Py_CLEAR(self->neutral);
-    Py_CLEAR(self->neutral_ref);
-    return 0;
-}
-
-static void
-ClosedFormPath_dealloc(ClosedFormPath *self)
-{
-    PyObject_GC_UnTrack(self);
-    ClosedFormPath_clear(self);
-    Py_TYPE(self)->tp_free((PyObject *)self);
-}
-
-/* __init__ first releases whatever an earlier __init__ left (the object is then unusable), then
- * builds the new state in locals and stores it only when all of it is valid: a failed
- * __init__ leaves the object empty (no reference kept), a successful one fully replaced. */
-static int
-ClosedFormPath_init(ClosedFormPath *self, PyObject *args, PyObject *kwds)
-{
-    static char *keywords[] = {"selector", "check",    "result",  "backend", "fallback",
-                               "neutral",  "neutral_ref", "branches", "flags", NULL};
-    PyObject *selector, *check, *result, *backend = Py_None, *fallback = Py_None;
-    PyObject *neutral = Py_None, *neutral_ref = Py_None;
-    const char *branches = "Q", *flags = "is_LS";
-    if (self->busy) {
-        PyErr_SetString(PyExc_RuntimeError, "ClosedFormPath cannot be initialised again while "
-                        "one of its calls is running");
-        return -1;
-    }
-    ClosedFormPath_clear(self);
-    if (!PyArg_ParseTupleAndKeywords(args, kwds, "O!O!O!|OOOOss", keywords, &BranchSelectorType,
-                                     &selector, &PyTuple_Type, &check, &PyTuple_Type, &result,
-                                     &backend, &fallback, &neutral, &neutral_ref, &branches,
-                                     &flags))
-        return -1;
-    PyObject *fk, *placement, *model, *data, *frame_id, *result_type, *method, *details;
-    double tol, tol_near;
-    if (!PyArg_ParseTuple(check, "OOOOOdd;check is (forward_kinematics, frame_placement, model, "
-                          "data, frame_id, tol, tol_near)", &fk, &placement, &model, &data,
-                          &frame_id, &tol, &tol_near))
-        return -1;
-    if (!PyArg_ParseTuple(result, "O!UO!;result is (class, method, details template)",
-                          &PyType_Type, &result_type, &method, &PyDict_Type, &details))
-        return -1;
-    BranchSelector *sel = (BranchSelector *)selector;
-    if (!sel->ready) {
-        PyErr_SetString(PyExc_ValueError, "the BranchSelector is not initialised");
-        return -1;
-    }
-    Py_ssize_t field_offset[7];
-    if (find_field_offsets((PyTypeObject *)result_type, field_offset) < 0) return -1;
-    if (backend != Py_None && (fallback == Py_None || neutral == Py_None)) {
-        PyErr_SetString(PyExc_ValueError, "solve() needs a backend, a fallback and the neutral "
-                        "configuration");
-        return -1;
-    }
-    PyArrayObject *neutral_a = NULL, *neutral_ref_a = NULL;
-    PyObject *branches_attr = NULL, *flags_attr = NULL;
-    if (neutral != Py_None) {
-        neutral_a = as_vector(neutral, sel->nq, "neutral");
-        if (neutral_a == NULL) goto fail;
-    }
-    if (neutral_ref != Py_None) {
-        neutral_ref_a = as_vector(neutral_ref, sel->k, "neutral_ref");
-        if (neutral_ref_a == NULL) goto fail;
-    }
-    branches_attr = PyUnicode_InternFromString(branches);
-    flags_attr = PyUnicode_InternFromString(flags);
-    if (branches_attr == NULL || flags_attr == NULL) goto fail;
-    /* The conversions above may run Python code, which could have initialised this object
-     * meanwhile: what is there is released after the new state is in place. */
-    PyObject *old[15] = {
-        (PyObject *)self->selector, self->forward_kinematics, self->frame_placement,
-        self->model, self->data, self->frame_id, self->result_type, self->method, self->details,
-        self->backend, self->branches_attr, self->flags_attr, self->fallback,
-        (PyObject *)self->neutral, (PyObject *)self->neutral_ref};
-#define KEEP(field, value) \
-    Py_INCREF(value);      \
-    self->field = value
-    KEEP(selector, sel);
-    KEEP(forward_kinematics, fk);
-    KEEP(frame_placement, placement);
-    KEEP(model, model);
-    KEEP(data, data);
-    KEEP(frame_id, frame_id);
-    KEEP(result_type, result_type);
-    KEEP(method, method);
-    KEEP(details, details);
-#undef KEEP
-    self->backend = NULL;
-    self->fallback = NULL;
-    if (backend != Py_None) {
-        Py_INCREF(backend);
-        self->backend = backend;
-        Py_INCREF(fallback);
-        self->fallback = fallback;
-    }
-    self->neutral = neutral_a; /* the new references made above, kept */
-    self->neutral_ref = neutral_ref_a;
-    self->branches_attr = branches_attr;
-    self->flags_attr = flags_attr;
-    memcpy(self->field_offset, field_offset, sizeof(field_offset));
-    self->tol = tol;
-    self->tol_near = tol_near;
-    self->ready = 1;
-    for (int i = 0; i < 15; i++) Py_XDECREF(old[i]);
-    return 0;
-fail:
-    Py_XDECREF(neutral_a);
-    Py_XDECREF(neutral_ref_a);
-    Py_XDECREF(branches_attr);
-    Py_XDECREF(flags_attr);
-    return -1;
-}
-
-/* The flags as a 1-D bool array (a new reference), NULL with a ValueError otherwise. */
-static PyArrayObject *
-as_flags(PyObject *flags, npy_intp n)
-{
-    PyArrayObject *a;
-    if (PyArray_Check(flags) && PyArray_TYPE((PyArrayObject *)flags) == NPY_BOOL &&
-        PyArray_NDIM((PyArrayObject *)flags) == 1) {
-        Py_INCREF(flags);
-        a = (PyArrayObject *)flags;
-    }
-    else {
-        a = (PyArrayObject *)PyArray_FROMANY(flags, NPY_BOOL, 1, 1, NPY_ARRAY_ALIGNED);
-        if (a == NULL) return NULL;
-    }
-    if (PyArray_DIM(a, 0) != n) {
-        PyErr_Format(PyExc_ValueError, "flags must have one entry per branch (%zd), got %zd",
-                     (Py_ssize_t)n, (Py_ssize_t)PyArray_DIM(a, 0));
-        Py_DECREF(a);
-        return NULL;
-    }
-    return a;
-}
-
-/* Pinocchio FK of configuration q against T: the position [m] and rotation [rad] errors. */
-static int
-fk_error(ClosedFormPath *self, PyObject *q, PyObject *T, double *position, double *orientation)
-{
-    PyObject *fk_args[3] = {self->model, self->data, q};
-    PyObject *r = PyObject_Vectorcall(self->forward_kinematics, fk_args, 3, NULL);
-    if (r == NULL) return -1;
-    Py_DECREF(r);
-    PyObject *placement_args[3] = {self->model, self->data, self->frame_id};
-    PyObject *placement = PyObject_Vectorcall(self->frame_placement, placement_args, 3, NULL);
-    if (placement == NULL) return -1;
-    PyObject *homogeneous = PyObject_GetAttr(placement, s_homogeneous);
-    Py_DECREF(placement);
-    if (homogeneous == NULL) return -1;
-    int failed = pose_distance(homogeneous, T, position, orientation);
-    Py_DECREF(homogeneous);
-    return failed;
-}
-
-#define MAX_SCREENED 16 /* more branches than this: the general path screens them */
-
-/* Screen the flagged rows of Qa (approximate branches) by Pinocchio FK, as the general path
- * does: an exact one is kept, one farther than tol_near from the target position is marked
- * in skip, one in between (a wrist singularity that Newton steps finish) makes this return
- * 1 (the general path decides). 0 when done, -1 on error; *dropped counts the marked rows. */
-static int
-screen_flagged(ClosedFormPath *self, PyArrayObject *Qa, const npy_bool *flag, npy_intp flag_stride,
-               PyObject *T, const double *base, unsigned char *skip, Py_ssize_t *dropped)
-{
-    BranchSelector *sel = self->selector;
-    const Py_ssize_t n = (Py_ssize_t)PyArray_DIM(Qa, 0), nq = sel->nq;
-    npy_intp dims[1] = {(npy_intp)nq};
-    PyArrayObject *q = NULL;
-    const char *src = (const char *)PyArray_DATA(Qa);
-    const npy_intp row_stride = PyArray_STRIDE(Qa, 0), col_stride = PyArray_STRIDE(Qa, 1);
-    int status = 0;
-    for (Py_ssize_t i = 0; i < n; i++) {
-        if (!*(const npy_bool *)((const char *)flag + i * flag_stride)) continue;
-        if (q == NULL) {
-            q = (PyArrayObject *)PyArray_SimpleNew(1, dims, NPY_DOUBLE);
-            if (q == NULL) return -1;
-        }
-        double *values = (double *)PyArray_DATA(q);
-        memcpy(values, base, sizeof(double) * nq);
-        for (Py_ssize_t c = 0; c < sel->k; c++)
-            values[sel->idx_q[c]] = *(const double *)(src + i * row_stride + c * col_stride);
-        double position, orientation;
-        if (fk_error(self, (PyObject *)q, T, &position, &orientation) < 0) {
-            status = -1;
-            break;
-        }
-        if (position <= self->tol && orientation <= self->tol) continue; /* exact: kept */
-        if (!(position <= self->tol_near)) { /* out of this branch's reach (NaN too) */
-            skip[i] = 1;
-            (*dropped)++;
-            continue;
-        }
-        status = 1; /* at the target position, not exact: Newton steps, in Python */
-        break;
-    }
-    Py_XDECREF(q);
-    return status;
-}
-
-static int
-set_count(PyObject *dict, PyObject *key, Py_ssize_t count)
-{
-    PyObject *value = PyLong_FromSsize_t(count);
-    if (value == NULL) return -1;
-    int failed = PyDict_SetItem(dict, key, value);
-    Py_DECREF(value);
-    return failed;
-}
-
-/* The result, Py_None (a new reference) when the general path must decide, NULL on error. */
-static PyObject *
-finish_core(ClosedFormPath *self, PyObject *Q, PyObject *flags, PyObject *T, const double *base,
-            const double *ref)
-{
-    BranchSelector *sel = self->selector;
-    PyArrayObject *Qa = as_branches(sel, Q);
-    if (Qa == NULL) return NULL;
-    const npy_intp n = PyArray_DIM(Qa, 0);
-    PyArrayObject *fa = as_flags(flags, n);
-    if (fa == NULL) {
-        Py_DECREF(Qa);
-        return NULL;
-    }
-    const npy_bool *flag = (const npy_bool *)PyArray_DATA(fa);
-    const npy_intp flag_stride = PyArray_STRIDE(fa, 0);
-    int flagged = 0;
-    for (npy_intp i = 0; i < n && !flagged; i++)
-        flagged = *(const npy_bool *)((const char *)flag + i * flag_stride) != 0;
-    unsigned char skip[MAX_SCREENED] = {0};
-    Py_ssize_t screened_out = 0;
-    if (flagged) {
-        int status = n > MAX_SCREENED ? 1
-                                      : screen_flagged(self, Qa, flag, flag_stride, T, base, skip,
-                                                       &screened_out);
-        if (status != 0) {
-            Py_DECREF(Qa);
-            Py_DECREF(fa);
-            if (status < 0) return NULL;
-            Py_RETURN_NONE;
-        }
-    }
-    Py_ssize_t rejected, dropped;
-    PyObject *solutions =
-        select_rows(sel, Qa, base, ref, flagged ? skip : NULL, &rejected, &dropped);
-    Py_DECREF(Qa);
-    Py_DECREF(fa);
-    if (solutions == NULL) return NULL;
-    dropped += screened_out;
-    PyObject *result = NULL, *details = NULL;
-    if (PyList_GET_SIZE(solutions) == 0) {
-        Py_DECREF(solutions);
-        Py_RETURN_NONE;
-    }
-    double position_error, orientation_error;
-    if (fk_error(self, PyList_GET_ITEM(solutions, 0), T, &position_error, &orientation_error) < 0)
-        goto done;
-    if (!(position_error <= self->tol && orientation_error <= self->tol)) {
-        result = Py_None; /* off target (or T no rigid transform): the general path decides */
-        Py_INCREF(result);
-        goto done;
-    }
-    details = PyDict_Copy(self->details);
-    if (details == NULL || set_count(details, s_backend_branches, (Py_ssize_t)n) ||
-        set_count(details, s_rejected, rejected) || set_count(details, s_dropped, dropped))
-        goto done;
-    PyTypeObject *type = (PyTypeObject *)self->result_type;
-    PyObject *out = type->tp_alloc(type, 0); /* slots all NULL */
-    if (out == NULL) goto done;
-    PyObject *values[7] = {solutions, Py_None, PyFloat_FromDouble(position_error),
-                           PyFloat_FromDouble(orientation_error), zero, self->method, details};
-    if (values[F_POSITION] == NULL || values[F_ORIENTATION] == NULL) {
-        Py_XDECREF(values[F_POSITION]);
-        Py_XDECREF(values[F_ORIENTATION]);
-        Py_DECREF(out);
-        goto done;
-    }
-    Py_INCREF(solutions);
-    Py_INCREF(Py_None);
-    Py_INCREF(zero);
-    Py_INCREF(self->method);
-    Py_INCREF(details);
-    for (int f = 0; f < 7; f++) *(PyObject **)((char *)out + self->field_offset[f]) = values[f];
-    result = out;
-done:
-    Py_DECREF(solutions);
-    Py_XDECREF(details);
-    return result;
-}
-
-PyDoc_STRVAR(finish_doc,
-"finish(Q, flags, T, base, ref=None, /) -> result or None\n"
-"\n"
-"The whole result of a closed-form solve when nothing needs attention, else None (the\n"
-"caller's general path then handles the case): each flagged branch (flags: one bool per\n"
-"row of Q, true for an approximate branch) either exact by the check (kept) or farther than\n"
-"tol_near from the target position (dropped), at least one solution from the selector's\n"
-"select(), and the best one reproducing the 4×4 target T within tol. The result is an\n"
-"instance of the result class with the fields solutions, reason (None), position_error,\n"
-"orientation_error (of the best solution), iterations (0), method and details (a copy of\n"
-"the template with backend_branches, rejected and dropped set), set in its slots without\n"
-"calling __init__.");
-
-static int
-path_ready(ClosedFormPath *self)
-{
-    if (self->ready) return 1;
-    PyErr_SetString(PyExc_RuntimeError, "ClosedFormPath is not initialised: call __init__ with "
-                    "valid arguments first");
-    return 0;
-}
-
-static PyObject *
-ClosedFormPath_finish(ClosedFormPath *self, PyObject *const *args, Py_ssize_t nargs)
-{
-    if (nargs < 4 || nargs > 5) {
-        PyErr_SetString(PyExc_TypeError, "finish takes (Q, flags, T, base) or (Q, flags, T, "
-                        "base, ref)");
-        return NULL;
-    }
-    if (!path_ready(self)) return NULL;
-    self->busy++; /* the conversions and the FK check call back into Python */
-    PyArrayObject *base, *ref;
-    PyObject *result = NULL;
-    if (base_and_ref(self->selector, args[3], nargs == 5 ? args[4] : Py_None, &base, &ref) == 0) {
-        result = finish_core(self, args[0], args[1], args[2], (const double *)PyArray_DATA(base),
-                             ref == NULL ? NULL : (const double *)PyArray_DATA(ref));
-        Py_DECREF(base);
-        Py_XDECREF(ref);
-    }
-    self->busy--;
-    return result;
-}
-
-PyDoc_STRVAR(solve_doc,
-"solve(target, q_ref=None) -> result\n"
-"\n"
-"One closed-form solve: for a float64 4×4 target and a q_ref that is None or a float64\n"
-"vector of nq finite values, backend(target), then finish() with base = q_ref (or the\n"
-"neutral configuration) and ref = its chain angles. Any other input, and any answer that\n"
-"finish() leaves to the general path, goes to fallback(target, q_ref, answer or None).");
-
-static PyObject *solve_core(ClosedFormPath *self, PyObject *target, PyObject *q_ref);
-
-static PyObject *
-ClosedFormPath_solve(ClosedFormPath *self, PyObject *const *args, size_t nargsf,
-                     PyObject *kwnames)
-{
-    Py_ssize_t nargs = PyVectorcall_NARGS(nargsf);
-    PyObject *target = nargs > 0 ? args[0] : NULL, *q_ref = nargs > 1 ? args[1] : Py_None;
-    if (kwnames != NULL) {
-        for (Py_ssize_t i = 0; i < PyTuple_GET_SIZE(kwnames); i++) {
-            PyObject *name = PyTuple_GET_ITEM(kwnames, i);
-            if (nargs == 1 && PyUnicode_Compare(name, s_q_ref) == 0) {
-                q_ref = args[nargs + i];
-            }
-            else {
-                PyErr_Format(PyExc_TypeError, "solve() got an unexpected keyword argument %R",
-                             name);
-                return NULL;
-            }
-        }
-    }
-    if (target == NULL || nargs > 2) {
-        PyErr_SetString(PyExc_TypeError, "solve takes (target, q_ref=None)");
-        return NULL;
-    }
-    if (!path_ready(self)) return NULL;
-    if (self->backend == NULL) {
-        PyErr_SetString(PyExc_RuntimeError, "solve needs a ClosedFormPath built with a backend");
-        return NULL;
-    }
-    self->busy++; /* the backend, the FK check and the fallback are Python calls */
-    PyObject *result = solve_core(self, target, q_ref);
-    self->busy--;
-    return result;
-}
-
-/* The work of solve() on a ready path with a backend. */
-static PyObject *
-solve_core(ClosedFormPath *self, PyObject *target, PyObject *q_ref)
-{
-    BranchSelector *sel = self->selector;
-    PyArrayObject *T = (PyArrayObject *)target;
-    /* A byte-swapped or unaligned target is not the usual case: the general path converts it
-     * before the backend sees it. */
-    int usual = PyArray_CheckExact(target) && PyArray_TYPE(T) == NPY_DOUBLE &&
-                PyArray_NDIM(T) == 2 && PyArray_DIM(T, 0) == 4 && PyArray_DIM(T, 1) == 4 &&
-                PyArray_ISNOTSWAPPED(T) && PyArray_ISALIGNED(T);
-    const double *base = NULL, *ref = NULL;
-    double ref_values[16];
-    if (usual && q_ref == Py_None) {
-        base = (const double *)PyArray_DATA(self->neutral);
-        ref = self->neutral_ref == NULL ? NULL : (const double *)PyArray_DATA(self->neutral_ref);
-    }
-    else if (usual && sel->k <= 16 && is_finite_vector(q_ref, sel->nq)) {
-        base = (const double *)PyArray_DATA((PyArrayObject *)q_ref);
-        for (Py_ssize_t c = 0; c < sel->k; c++) ref_values[c] = base[sel->idx_q[c]];
-        ref = ref_values;
-    }
-    PyObject *answer = NULL;
-    if (base != NULL) {
-        PyObject *backend_args[1] = {target};
-        answer = PyObject_Vectorcall(self->backend, backend_args, 1, NULL);
-        if (answer == NULL) return NULL;
-        PyObject *Q = PyObject_GetAttr(answer, self->branches_attr);
-        PyObject *flags = Q == NULL ? NULL : PyObject_GetAttr(answer, self->flags_attr);
-        PyObject *result = flags == NULL ? NULL : finish_core(self, Q, flags, target, base, ref);
-        Py_XDECREF(Q);
-        Py_XDECREF(flags);
-        if (result == NULL) {
-            Py_DECREF(answer);
-            return NULL;
-        }
-        if (result != Py_None) {
-            Py_DECREF(answer);
-            return result;
-        }
-        Py_DECREF(result);
-    }
-    PyObject *fallback_args[3] = {target, q_ref, answer == NULL ? Py_None : answer};
-    PyObject *result = PyObject_Vectorcall(self->fallback, fallback_args, 3, NULL);
-    Py_XDECREF(answer);
-    return result;
-}
-
-static PyMethodDef ClosedFormPath_methods[] = {
-    {"finish", (PyCFunction)(void (*)(void))ClosedFormPath_finish, METH_FASTCALL, finish_doc},
-    {"solve", (PyCFunction)(void (*)(void))ClosedFormPath_solve, METH_FASTCALL | METH_KEYWORDS,
-     solve_doc},
-    {NULL, NULL, 0, NULL},
-};
-
-PyDoc_STRVAR(ClosedFormPath_doc,
-"ClosedFormPath(selector, check, result, backend=None, fallback=None, neutral=None,\n"
-"               neutral_ref=None, branches='Q', flags='is_LS')\n"
-"\n"
-"The usual case of a closed-form IK solve in one compiled call (see finish() and solve()).\n"
-"selector: the BranchSelector of the solver; check: (forward_kinematics, frame_placement,\n"
-"model, data, frame_id, tol, tol_near), the FK check (Pinocchio's functions) of flagged\n"
-"branches and of the best solution;\n"
-"result: (class with __slots__ for those fields, method, details template). For solve():\n"
-"backend, the compiled solver\n"
-"(a 4×4 pose → an answer whose attributes `branches` and `flags` hold the n×k branch angles\n"
-"and one approximate-branch flag per row), fallback(target, q_ref, answer or None), the\n"
-"general path, and the neutral configuration with its chain angles (None: all zero).\n"
-"__init__ may be called again (not from inside one of the path's own calls): it first\n"
-"releases everything the path held, so a failed one leaves it unusable until an __init__\n"
-"succeeds. The result class must be a plain class with those __slots__ fields.");
-
-static PyTypeObject ClosedFormPathType = {
-    PyVarObject_HEAD_INIT(NULL, 0)
-    .tp_name = "kinframe._native.ClosedFormPath",
-    .tp_basicsize = sizeof(ClosedFormPath),
-    .tp_dealloc = (destructor)ClosedFormPath_dealloc,
-    .tp_flags = Py_TPFLAGS_DEFAULT | Py_TPFLAGS_HAVE_GC,
-    .tp_doc = ClosedFormPath_doc,
-    .tp_traverse = (traverseproc)ClosedFormPath_traverse,
-    .tp_clear = (inquiry)ClosedFormPath_clear,
-    .tp_methods = ClosedFormPath_methods,
-    .tp_init = (initproc)ClosedFormPath_init,
-    .tp_new = PyType_GenericNew,
-};
-
-/* ---------------------------------------------------------------------------------------- */
 /* pose_error, finite_vector                                                                */
 
 PyDoc_STRVAR(pose_error_doc,
@@ -1215,13 +634,14 @@ pose_error(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 PyDoc_STRVAR(finite_vector_doc,
 "finite_vector(x) -> bool\n"
 "\n"
-"True when x is a 1-D, C-contiguous float64 NumPy array whose entries are all finite (no NaN,\n"
-"no ±inf); False for anything else, so a caller can fall back to its full validation.");
+"True when x is a 1-D, C-contiguous, aligned float64 NumPy array in native byte order whose\n"
+"entries are all finite (no NaN, no ±inf); False for anything else, so a caller can fall\n"
+"back to its full validation.");
 
 static PyObject *
 finite_vector(PyObject *module, PyObject *x)
 {
-    return PyBool_FromLong(is_finite_vector(x, -1));
+    return PyBool_FromLong(is_finite_vector(x));
 }
 
 static PyMethodDef native_methods[] = {
@@ -1233,8 +653,8 @@ static PyMethodDef native_methods[] = {
 static struct PyModuleDef native_module = {
     PyModuleDef_HEAD_INIT,
     .m_name = "kinframe._native",
-    .m_doc = "Compiled hot paths of kinframe (closed-form IK post-processing, pose errors, "
-             "finiteness checks).",
+    .m_doc = "Compiled twins of kinframe._accel's array kernels (branch selection of closed-form "
+             "IK, pose errors, finiteness checks).",
     .m_size = -1,
     .m_methods = native_methods,
 };
@@ -1243,28 +663,11 @@ PyMODINIT_FUNC
 PyInit__native(void)
 {
     import_array();
-#define INTERN(var, text) \
-    if ((var = PyUnicode_InternFromString(text)) == NULL) return NULL
-    INTERN(s_solutions, "solutions");
-    INTERN(s_reason, "reason");
-    INTERN(s_position_error, "position_error");
-    INTERN(s_orientation_error, "orientation_error");
-    INTERN(s_iterations, "iterations");
-    INTERN(s_method, "method");
-    INTERN(s_details, "details");
-    INTERN(s_homogeneous, "homogeneous");
-    INTERN(s_backend_branches, "backend_branches");
-    INTERN(s_rejected, "rejected");
-    INTERN(s_dropped, "dropped");
-    INTERN(s_q_ref, "q_ref");
-#undef INTERN
-    if ((zero = PyLong_FromLong(0)) == NULL) return NULL;
-    if (PyType_Ready(&BranchSelectorType) < 0 || PyType_Ready(&ClosedFormPathType) < 0)
-        return NULL;
+    if (PyType_Ready(&BranchSelectorType) < 0) return NULL;
     PyObject *m = PyModule_Create(&native_module);
     if (m == NULL) return NULL;
     if (PyModule_AddObjectRef(m, "BranchSelector", (PyObject *)&BranchSelectorType) < 0 ||
-        PyModule_AddObjectRef(m, "ClosedFormPath", (PyObject *)&ClosedFormPathType) < 0) {
+        PyModule_AddIntConstant(m, "API_VERSION", API_VERSION) < 0) {
         Py_DECREF(m);
         return NULL;
     }

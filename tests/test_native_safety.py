@@ -1,6 +1,8 @@
 """kinframe._native on any input: a right answer or a Python exception, never a crash.
 
-Each defect found in the compiled private API has a test here that fails (or crashes, in a
+The module is optional (kinframe._accel falls back to NumPy twins, tests/test_native.py checks
+that both agree); this file skips when it is not built. Each defect found in the compiled
+private API has a test here that fails (or crashes, in a
 subprocess) on the code before the fix; a hypothesis fuzz then throws random shapes, dtypes,
 byte orders, layouts and indices at every entry point, in a child process (it keeps using
 objects whose __init__ failed, which crashed the interpreter before). The last test builds the
@@ -32,23 +34,20 @@ from hypothesis import strategies as st
 
 ROOT = Path(__file__).resolve().parents[1]
 UNDER_TEST = "KINFRAME_NATIVE_UNDER_TEST"
-FIELDS = (
-    "solutions",
-    "reason",
-    "position_error",
-    "orientation_error",
-    "iterations",
-    "method",
-    "details",
-)
 
 
 def _load_native():
     """The module under test: the build named in the environment, else the installed one."""
     path = os.environ.get(UNDER_TEST)
     if not path:
-        import kinframe._native
-
+        try:
+            import kinframe._native
+        except ImportError:
+            pytest.skip(
+                "kinframe._native is not built (no C compiler at install time): kinframe runs "
+                "on its NumPy twins and there is no compiled code to check",
+                allow_module_level=True,
+            )
         return kinframe._native
     spec = importlib.util.spec_from_file_location("kinframe._native", path)
     module = importlib.util.module_from_spec(spec)
@@ -57,52 +56,13 @@ def _load_native():
 
 
 native = _load_native()
-BranchSelector, ClosedFormPath = native.BranchSelector, native.ClosedFormPath
+BranchSelector = native.BranchSelector
 
 
-class Result:
-    """A result class as kinframe's IKResult is: a plain class with one slot per field."""
-
-    __slots__ = FIELDS
-
-
-# -- a toy robot for ClosedFormPath: q = (x, y, θ), the frame at (x, y, 0) turned θ about z ---
-class Data:
-    __slots__ = ("q",)
-
-
-class Placement:
-    def __init__(self, homogeneous: np.ndarray) -> None:
-        self.homogeneous = homogeneous
-
-
+# A pose for the layout tests: q = (x, y, θ), the frame at (x, y, 0) turned θ about z.
 def pose_of(q: np.ndarray) -> np.ndarray:
     c, s = math.cos(q[2]), math.sin(q[2])
     return np.array([[c, -s, 0, q[0]], [s, c, 0, q[1]], [0, 0, 1, 0], [0, 0, 0, 1]], dtype=float)
-
-
-def forward_kinematics(model: object, data: Data, q: np.ndarray) -> None:
-    data.q = np.array(q, dtype=float)
-
-
-def frame_placement(model: object, data: Data, frame_id: object) -> Placement:
-    return Placement(pose_of(data.q))
-
-
-def check_tuple(data: Data | None = None, tol: float = 1e-9, tol_near: float = 1e-3) -> tuple:
-    return (forward_kinematics, frame_placement, None, data or Data(), 0, tol, tol_near)
-
-
-class Answer:
-    """A backend's answer: the branch angles and one approximate-branch flag per row."""
-
-    def __init__(self, Q: object, flags: object) -> None:
-        self.Q, self.is_LS = Q, flags
-
-
-def toy_path(**kwargs) -> ClosedFormPath:
-    selector = BranchSelector(3, [0, 1, 2])
-    return ClosedFormPath(selector, check_tuple(), (Result, "toy", {}), **kwargs)
 
 
 # -- running code that may crash the interpreter ------------------------------------------------
@@ -115,8 +75,7 @@ def run_child(code: str, tmp_path: Path) -> subprocess.CompletedProcess:
         spec = importlib.util.spec_from_file_location("kinframe._native", {native.__file__!r})
         native = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(native)
-        BranchSelector, ClosedFormPath = native.BranchSelector, native.ClosedFormPath
-        FIELDS = {FIELDS!r}
+        BranchSelector = native.BranchSelector
         """
     )
     return subprocess.run(
@@ -164,47 +123,6 @@ CRASHES = {
         """,
         "RuntimeError: BranchSelector is not initialised",
     ),
-    "a failed selector handed to a ClosedFormPath": (
-        """
-        s = BranchSelector.__new__(BranchSelector)
-        try:
-            s.__init__(3, [0, 1], None, [7], [0.0], [1.0])
-        except ValueError:
-            pass
-        class R:
-            __slots__ = FIELDS
-        p = ClosedFormPath(s, (None, None, None, None, 0, 1e-9, 1e-3), (R, "x", {}))
-        p.finish(np.zeros((1, 2)), np.zeros(1, bool), np.eye(4), np.zeros(3))
-        """,
-        "ValueError: the BranchSelector is not initialised",
-    ),
-    "a result class with a built-in base": (
-        """
-        class R(dict):
-            __slots__ = FIELDS
-        fk = lambda model, data, q: None
-        placement = lambda model, data, frame: type("P", (), {"homogeneous": np.eye(4)})()
-        p = ClosedFormPath(BranchSelector(1, [0]), (fk, placement, None, None, 0, 1e-9, 1e-3),
-                           (R, "x", {}))
-        r = p.finish(np.zeros((1, 1)), np.zeros(1, bool), np.eye(4), np.zeros(1))
-        print(len(r), dict(r))
-        """,
-        "TypeError: the result class R must be a plain class with __slots__",
-    ),
-    "a result class whose slots are another class's": (
-        """
-        class Other:
-            __slots__ = FIELDS
-        R = type("R", (), {name: Other.__dict__[name] for name in FIELDS})
-        fk = lambda model, data, q: None
-        placement = lambda model, data, frame: type("P", (), {"homogeneous": np.eye(4)})()
-        p = ClosedFormPath(BranchSelector(1, [0]), (fk, placement, None, None, 0, 1e-9, 1e-3),
-                           (R, "x", {}))
-        for _ in range(100):
-            p.finish(np.zeros((1, 1)), np.zeros(1, bool), np.eye(4), np.zeros(1))
-        """,
-        "TypeError: the result class R needs a __slots__ field solutions",
-    ),
 }
 
 
@@ -229,7 +147,7 @@ def test_an_out_of_range_index_leaves_the_selector_unusable():
     solutions, _, _ = selector.select(np.array([[1.0, 2.0]]), np.full(3, 7.0))
     np.testing.assert_array_equal(solutions, [[2.0, 7.0, 1.0]])
     with pytest.raises(RuntimeError, match="already initialised"):
-        selector.__init__(3, [0, 1])  # then it is fixed: a ClosedFormPath relies on its sizes
+        selector.__init__(3, [0, 1])  # then it is fixed: its callers rely on its sizes
 
 
 def test_a_negative_configuration_size_is_refused():
@@ -317,103 +235,6 @@ def test_a_byte_swapped_vector_is_not_a_finite_float64_vector():
     assert native.finite_vector(swapped([np.nan, 0.0])) is False
     assert native.finite_vector(swapped([1.0, 2.0])) is False
     assert native.finite_vector(unaligned([1.0, 2.0])) is False
-
-
-@pytest.mark.parametrize("layout", ["byte-swapped", "unaligned", "Fortran"])
-def test_the_closed_form_path_reads_targets_and_placements_in_any_layout(layout):
-    to = LAYOUTS[layout]
-    q = np.array([0.3, -0.1, 0.7])
-    T = pose_of(q)
-    Q = np.array([q + np.array([0.0, 0.0, 0.5]), q])
-    want = toy_path().finish(Q, np.zeros(2, bool), T, np.zeros(3))
-    assert want.solutions[0].tolist() == q.tolist() and want.position_error == 0.0
-
-    def placement(model, data, frame_id):
-        return Placement(to(pose_of(data.q)))
-
-    check = (forward_kinematics, placement, None, Data(), 0, 1e-9, 1e-3)
-    path = ClosedFormPath(BranchSelector(3, [0, 1, 2]), check, (Result, "toy", {}))
-    for args in ((Q, np.zeros(2, bool), to(T), np.zeros(3)), (to(Q), [0, 0], T, to(np.zeros(3)))):
-        got = path.finish(*args)
-        assert [s.tobytes() for s in got.solutions] == [s.tobytes() for s in want.solutions]
-        assert (got.position_error, got.orientation_error) == (0.0, 0.0)
-
-
-def test_a_byte_swapped_target_takes_the_general_path():
-    seen = []
-
-    def backend(T):
-        seen.append("backend")
-        return Answer(np.zeros((0, 3)), np.zeros(0, bool))
-
-    def fallback(target, q_ref, answer):
-        seen.append(("fallback", target.dtype.str, answer))
-        return "general"
-
-    path = toy_path(backend=backend, fallback=fallback, neutral=np.zeros(3))
-    assert path.solve(swapped(np.eye(4))) == "general"
-    assert seen == [("fallback", ">f8", None)]  # the backend never saw the raw bytes
-
-
-def test_failed_inits_keep_no_reference():
-    neutral, model = np.zeros(3), object()
-    check = (forward_kinematics, frame_placement, model, Data(), 0, 1e-9, 1e-3)
-    selector = BranchSelector(3, [0, 1, 2])
-    path = ClosedFormPath.__new__(ClosedFormPath)
-    before = sys.getrefcount(neutral), sys.getrefcount(model)
-    for _ in range(5):
-        with pytest.raises(ValueError, match="neutral_ref must have 3 entries"):
-            path.__init__(selector, check, (Result, "x", {}), neutral=neutral, neutral_ref=[0.0])
-        with pytest.raises(ValueError, match="needs a backend, a fallback"):
-            path.__init__(selector, check, (Result, "x", {}), backend=print, neutral=neutral)
-    assert (sys.getrefcount(neutral), sys.getrefcount(model)) == before
-    with pytest.raises(RuntimeError, match="ClosedFormPath is not initialised"):
-        path.finish(np.zeros((1, 3)), [False], np.eye(4), np.zeros(3))
-
-
-def test_a_second_init_replaces_the_first_and_a_failed_one_releases_it():
-    first, second = object(), object()
-    selector = BranchSelector(3, [0, 1, 2])
-    path = ClosedFormPath(selector, check_tuple(), (Result, "first", {"tag": first}))
-    count = sys.getrefcount(first)
-    path.__init__(selector, check_tuple(), (Result, "second", {"tag": second}))
-    assert sys.getrefcount(first) == count - 1  # the old template dict (holding first) is gone
-    q = np.array([0.1, 0.2, 0.3])
-    result = path.finish(q[None], [False], pose_of(q), np.zeros(3))
-    assert result.method == "second" and result.details["tag"] is second
-    count = sys.getrefcount(second)
-    with pytest.raises(TypeError, match="check is"):
-        path.__init__(selector, check_tuple()[:5], (Result, "third", {}))
-    assert sys.getrefcount(second) == count - 1
-    with pytest.raises(RuntimeError, match="not initialised"):
-        path.finish(q[None], [False], pose_of(q), np.zeros(3))
-
-
-def test_no_init_while_a_call_is_running():
-    """A callback that re-initialises its own path mid-call is refused (no state swapped)."""
-    q = np.array([0.1, 0.2, 0.3])
-    errors = []
-
-    def reinit_fk(model, data, q_):
-        try:
-            path.__init__(BranchSelector(1, [0]), check_tuple(), (Result, "x", {}))
-        except RuntimeError as error:
-            errors.append(str(error))
-        forward_kinematics(model, data, q_)
-
-    check = (reinit_fk, frame_placement, None, Data(), 0, 1e-9, 1e-3)
-    path = ClosedFormPath(BranchSelector(3, [0, 1, 2]), check, (Result, "x", {}))
-    result = path.finish(q[None], [True], pose_of(q), np.zeros(3))
-    assert result.solutions[0].tolist() == q.tolist()
-    assert errors and all("while one of its calls is running" in e for e in errors)
-
-
-def test_an_uninitialised_path_refuses_every_call():
-    path = ClosedFormPath.__new__(ClosedFormPath)
-    with pytest.raises(RuntimeError, match="not initialised"):
-        path.finish(np.zeros((1, 3)), [False], np.eye(4), np.zeros(3))
-    with pytest.raises(RuntimeError, match="not initialised"):
-        path.solve(np.eye(4))
 
 
 # -- the fuzz -----------------------------------------------------------------------------------
@@ -574,100 +395,6 @@ def fuzz_the_branch_selector(args, data):
 
 
 @FUZZ
-@given(data=st.data())
-def fuzz_the_closed_form_path(data):
-    draw = data.draw
-    nq = draw(st.integers(0, 6))
-    k = draw(st.integers(0, nq))
-    idx_q = np.array(draw(st.permutations(range(nq)))[:k], dtype=np.intp)
-    selector = BranchSelector.__new__(BranchSelector)
-    if draw(st.integers(0, 9)):
-        selector.__init__(nq, idx_q)
-    else:  # a selector whose __init__ failed
-        attempt(selector.__init__, nq, np.append(idx_q, nq), None, [k + 1], [0.0], [1.0])
-    homogeneous = draw(st.one_of(st.just("pose"), st.just("pose"), array_like((4, 4))))
-
-    def placement(model, fk_data, frame_id):
-        if isinstance(homogeneous, str):
-            q = np.asarray(fk_data.q, float)
-            pose = pose_of(np.resize(q, 3) if q.size else np.zeros(3))
-            return Placement(_stored(draw, pose, FLOAT_DTYPES))
-        return Placement(homogeneous)
-
-    tol = draw(st.sampled_from([1e-9, 1e-9, 0.0, 10.0, math.nan]))
-    tol_near = draw(st.sampled_from([1e-3, 5.0]))
-    check = (forward_kinematics, placement, None, Data(), 0, tol, tol_near)
-    if draw(st.integers(0, 9)) == 0:
-        check = draw(st.sampled_from([check[:5], (*check, 1), (1, 2, 3, 4, 5, "a", "b"), None]))
-    result = (Result, "m", {"a": 1})
-    if draw(st.integers(0, 9)) == 0:
-        result = draw(st.sampled_from([(dict, "m", {}), (Data, "m", {}), ("R", "m", {}), None]))
-    q_target = np.array(
-        draw(st.lists(st.sampled_from([0.0, 0.5, -1.0, 2.0]), min_size=nq, max_size=nq))
-    )
-
-    def rows_and_flags():
-        rows = [
-            draw(st.lists(st.sampled_from(VALUES), min_size=k, max_size=k))
-            for _ in range(draw(st.integers(0, 18)))
-        ]
-        if draw(st.integers(0, 3)):
-            rows.insert(draw(st.integers(0, len(rows))), q_target[idx_q].tolist())
-        Q = np.array(rows).reshape(len(rows), k)
-        Q = draw(st.one_of(st.just(Q), array_like(Q.shape)))
-        if draw(st.integers(0, 3)) == 0:
-            flags = np.zeros(len(rows), bool)  # the usual answer: no approximate branch
-        elif draw(st.integers(0, 3)):
-            flags = np.array(
-                draw(st.lists(st.booleans(), min_size=len(rows), max_size=len(rows))), dtype=bool
-            )
-        else:
-            flags = draw(array_like((len(rows),)))
-        return Q, flags
-
-    def backend(T):
-        return Answer(*rows_and_flags())
-
-    def fallback(target, q_ref, answer):
-        return "general"
-
-    kwargs = {}
-    if draw(st.booleans()):
-        neutral = q_target if draw(st.integers(0, 2)) else draw(array_like((nq,)))
-        kwargs = {"backend": backend, "fallback": fallback, "neutral": neutral}
-        if draw(st.booleans()):
-            kwargs["neutral_ref"] = draw(array_like((k,)))
-        if draw(st.integers(0, 4)) == 0:
-            kwargs[draw(st.sampled_from(["fallback", "neutral"]))] = None
-    path = ClosedFormPath.__new__(ClosedFormPath)
-    ready = attempt(path.__init__, selector, check, result, **kwargs) is not REFUSED
-    event(f"path: {'ready' if ready else 'refused'}")
-    for _ in range(draw(st.integers(1, 3))):
-        T = pose_of(np.resize(q_target, 3) if nq else np.zeros(3))
-        T = draw(st.sampled_from([T, _stored(draw, T, FLOAT_DTYPES), draw(array_like((4, 4)))]))
-        if draw(st.booleans()):
-            Q, flags = rows_and_flags()
-            base = q_target if draw(st.integers(0, 3)) else draw(array_like((nq,)))
-            chain = q_target[idx_q]
-            ref = draw(st.sampled_from([None, chain, chain, draw(array_like((k,)))]))
-            call = [Q, flags, T, base] + ([] if ref is None else [ref])
-            out = attempt(path.finish, *call)
-            event(f"finish: {out if out is REFUSED else type(out).__name__}")
-            if type(out) is Result:
-                check_solutions(out.solutions, base, idx_q, nq)
-        else:
-            q_ref = draw(st.one_of(st.none(), array_like((nq,))))
-            out = attempt(path.solve, T, q_ref) if draw(st.booleans()) else attempt(path.solve, T)
-            event(f"solve: {out if out is REFUSED else type(out).__name__}")
-            if type(out) is Result:
-                base = kwargs["neutral"] if q_ref is None else q_ref
-                check_solutions(out.solutions, base, idx_q, nq)
-    if draw(st.booleans()):  # __init__ again, good or bad, and one more call
-        attempt(path.__init__, selector, check, result, **kwargs)
-        attempt(path.finish, np.zeros((1, k)), [False], np.eye(4), np.zeros(nq))
-
-
-@FUZZ
 @given(a=array_like(), b=st.one_of(array_like((4, 4)), array_like()))
 def fuzz_pose_error_and_finite_vector(a, b):
     out = attempt(native.pose_error, a, b)
@@ -684,11 +411,7 @@ def fuzz_pose_error_and_finite_vector(a, b):
     )
 
 
-FUZZERS = (
-    "fuzz_the_branch_selector",
-    "fuzz_the_closed_form_path",
-    "fuzz_pose_error_and_finite_vector",
-)
+FUZZERS = ("fuzz_the_branch_selector", "fuzz_pose_error_and_finite_vector")
 
 
 def test_the_fuzz_in_a_child_process(tmp_path):

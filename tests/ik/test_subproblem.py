@@ -11,11 +11,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from kinframe import Robot
+from kinframe import Robot, _accel
 from kinframe.exceptions import ConfigurationError, KinframeError, MissingExtraError
 from kinframe.ik import subproblem
 from kinframe.ik.analytic.base import NoClosedFormError
-from kinframe.ik.base import IKResult, Target
+from kinframe.ik.base import IKReason, IKResult, Target
 from kinframe.ik.subproblem import SubproblemSolver, chain_geometry
 
 try:
@@ -195,7 +195,9 @@ def test_solution_set_equals_eaik_hp_robot(ur5, ur5_targets):
 
 
 def test_solution_set_equals_ik_geo(ur5, ur5_targets):
-    ik_geo = pytest.importorskip("ik_geo")
+    ik_geo = pytest.importorskip(
+        "ik_geo", reason="ik-geo is not installed (the test extra leaves it out on Python 3.13+)"
+    )
     if not HAS_EAIK:
         pytest.skip("eaik (kinframe[fast-ik]) not installed")
     # ik-geo's own geometry, read here independently of chain_geometry: joint origins and
@@ -247,7 +249,8 @@ def test_exact_branch_the_backend_flags_at_a_straight_elbow_is_kept(ur5):
 def test_target_three_metres_away_is_out_of_reach(ur5):
     result = ur5_solver(ur5).solve(Target.from_rpy([3.0, 0.0, 0.5], [0.0, 0.0, 0.0]))
     assert result.solutions == []
-    assert result.reason == "out of reach"
+    assert result.reason is IKReason.OUT_OF_REACH and result.message == "out of reach"
+    assert result.conclusive  # beyond the arm's reach: solve_ik does not retry numerically
     assert not result.success
     assert result.position_error == math.inf
 
@@ -260,8 +263,10 @@ def test_singular_home_pose_that_the_backend_misses_says_so(ur5):
     if result.success:  # a backend that solves it is fine too
         assert max(pose_errors(ur5, result.q, T)) < TOL
     else:
-        assert result.reason.startswith("out of reach: ")
-        assert "numeric solver" in result.reason
+        assert result.reason is IKReason.OUT_OF_REACH
+        assert result.message.startswith("out of reach: ")
+        assert "numeric solver" in result.detail
+        assert not result.conclusive  # solve_ik retries numerically
 
 
 @requires_eaik
@@ -302,7 +307,7 @@ def test_every_branch_outside_the_limits_gives_that_reason(ur5):
     T = ur5.fk(np.array([-0.5, -1.0, 1.2, -0.5, 0.7, 0.2]), "tool0").copy()
     result = limited.solve(Target.from_transform(T))
     assert result.solutions == []
-    assert result.reason == "outside joint limits"
+    assert result.reason is IKReason.OUTSIDE_LIMITS
     assert result.details["rejected"] == 8
 
 
@@ -338,7 +343,7 @@ def test_nested_lists_and_integer_arrays_are_poses_too(ur5, ur5_targets):
     expected = ur5_solver(ur5).solve(T).solutions
     got = ur5_solver(ur5).solve(T.tolist()).solutions
     assert all(np.array_equal(a, b) for a, b in zip(got, expected, strict=True))
-    assert ur5_solver(ur5).solve(np.eye(4, dtype=int)).reason.startswith("out of reach")
+    assert ur5_solver(ur5).solve(np.eye(4, dtype=int)).reason is IKReason.OUT_OF_REACH
 
 
 @requires_eaik
@@ -374,7 +379,7 @@ class _Doctored:
 
 
 def doctored_solver(robot, change, monkeypatch) -> SubproblemSolver:
-    """A solver whose backend answers pass through ``change`` (the compiled path included)."""
+    """A solver whose backend answers pass through ``change``."""
     real = subproblem._eaik_robot_class()
     monkeypatch.setattr(
         subproblem, "_eaik_robot_class", lambda: lambda *args: _Doctored(real(*args), change)
@@ -456,35 +461,78 @@ def test_a_spherical_wrist_arm_is_detected_and_solved_in_closed_form():
     assert solve_ik(robot, T, "tool").method == "subproblem"  # picked by the public entry point
 
 
-# -- the compiled path against the general one --------------------------------------------------
-def general_path(solver: SubproblemSolver, T: np.ndarray, q_ref: np.ndarray | None):
-    """The result of the Python path alone (what the compiled path must reproduce)."""
-    base = solver._neutral if q_ref is None else q_ref
-    chain_ref = None if q_ref is None else q_ref[solver._idx_q]
-    return solver._finish(T, solver._backend.calculate_IK(T), base, chain_ref, False)
+# -- the compiled kernels against their NumPy twins --------------------------------------------
+COMPILED = _accel.compiled()
+requires_compiled = pytest.mark.skipif(
+    COMPILED is None, reason="kinframe._native is not built (no C compiler at install time)"
+)
+
+
+def solver_with(kernels, monkeypatch, robot: Robot, **kwargs) -> SubproblemSolver:
+    """A solver built, and to be run, with the kernels of ``kernels`` (the compiled module or
+    kinframe._accel.TWINS) while ``monkeypatch`` holds."""
+    for name in _accel.KERNELS:
+        monkeypatch.setattr(_accel, name, getattr(kernels, name))
+    solver = SubproblemSolver(robot, "tool0", **kwargs)
+    assert type(solver._select.__self__) is kernels.BranchSelector
+    return solver
+
+
+def assert_same_result(a: IKResult, b: IKResult) -> None:
+    assert type(a) is type(b) is IKResult
+    assert len(a.solutions) == len(b.solutions)
+    for x, y in zip(a.solutions, b.solutions, strict=True):
+        assert x.tobytes() == y.tobytes()  # bit for bit
+    assert (a.reason, a.detail, a.method, a.iterations) == (b.reason, b.detail, b.method, 0)
+    assert (a.position_error, a.orientation_error) == (b.position_error, b.orientation_error)
+    assert a.details == b.details
 
 
 @requires_eaik
-def test_the_compiled_path_gives_what_the_general_path_gives(ur5, ur5_targets):
-    solver = ur5_solver(ur5)
+@requires_compiled
+@pytest.mark.parametrize("verify_all", [False, True])
+def test_the_numpy_twins_solve_as_the_compiled_kernels_do(
+    ur5, ur5_targets, monkeypatch, verify_all
+):
     flagged = 0
-    for q_true, T in ur5_targets:
-        flagged += bool(solver._backend.calculate_IK(T).is_LS.any())
+    solvers = []
+    for kernels in (COMPILED, _accel.TWINS):
+        solvers.append(solver_with(kernels, monkeypatch, ur5, verify_all=verify_all))
+    far = np.eye(4)
+    far[:3, 3] = [3.0, 0.0, 0.5]
+    singular = ur5.fk(np.array([0.3, -1.0, 1.2, -0.5, 0.0, 0.2]), "tool0").copy()
+    targets = [*ur5_targets, (None, far), (None, singular)]
+    for q_true, T in targets:
+        flagged += bool(solvers[0]._backend.calculate_IK(T).is_LS.any())
         for q_ref in (None, q_true):
-            fast, slow = solver.solve(T, q_ref=q_ref), general_path(solver, T, q_ref)
-            assert type(fast) is IKResult
-            assert len(fast.solutions) == len(slow.solutions)
-            for a, b in zip(fast.solutions, slow.solutions, strict=True):
-                np.testing.assert_array_equal(a, b)
-            assert (fast.reason, fast.method, fast.iterations) == (None, "subproblem", 0)
-            assert fast.position_error == slow.position_error
-            assert fast.orientation_error == slow.orientation_error
-            assert fast.details == slow.details
+            results = []
+            for kernels, solver in zip((COMPILED, _accel.TWINS), solvers, strict=True):
+                for name in _accel.KERNELS:  # each solver runs with the kernels it was built with
+                    monkeypatch.setattr(_accel, name, getattr(kernels, name))
+                results.append(solver.solve(T, q_ref=q_ref))
+            assert_same_result(*results)
     assert flagged > N_TARGETS // 10  # the flagged-branch screening was exercised too
 
 
 @requires_eaik
-def test_compiled_solutions_are_independent_writable_rows(ur5, ur5_targets):
+@requires_compiled
+def test_the_numpy_twins_select_as_the_compiled_kernels_do_within_limits(
+    ur5, ur5_targets, monkeypatch
+):
+    # narrow limits off-centre: every angle wrapped into its window, many branches rejected
+    lower, upper = ur5.lower, ur5.upper
+    lower[:3], upper[:3] = [-1.0, -2.5, 0.0], [2.0, 0.5, 3.0]
+    robot = _ur5_with_limits(ur5, lower, upper)
+    results = {}
+    for kernels in (COMPILED, _accel.TWINS):
+        solver = solver_with(kernels, monkeypatch, robot)
+        results[id(kernels)] = [solver.solve(T, q_ref=q) for q, T in ur5_targets[:150]]
+    for a, b in zip(*results.values(), strict=True):
+        assert_same_result(a, b)
+
+
+@requires_eaik
+def test_solutions_are_independent_writable_rows(ur5, ur5_targets):
     result = ur5_solver(ur5).solve(ur5_targets[0][1])
     first, second = result.solutions[0], result.solutions[1].copy()
     first[:] = 0.0
@@ -492,7 +540,7 @@ def test_compiled_solutions_are_independent_writable_rows(ur5, ur5_targets):
 
 
 @requires_eaik
-def test_inputs_the_compiled_path_does_not_take_go_the_general_way(ur5, ur5_targets):
+def test_every_form_of_the_same_target_gives_the_same_solutions(ur5, ur5_targets):
     solver = ur5_solver(ur5)
     q_true, T = ur5_targets[2]
     expected = solver.solve(T, q_ref=q_true)
@@ -501,6 +549,7 @@ def test_inputs_the_compiled_path_does_not_take_go_the_general_way(ur5, ur5_targ
         (T.tolist(), q_true),
         (T, q_true.tolist()),
         (np.asfortranarray(T), q_true),
+        (T.astype(">f8"), q_true),  # byte-swapped
         (T, q_ref_f32 := q_true.astype(np.float32)),
     ]:
         result = solver.solve(target, q_ref=q_ref)
@@ -508,31 +557,6 @@ def test_inputs_the_compiled_path_does_not_take_go_the_general_way(ur5, ur5_targ
         tol = 1e-6 if q_ref is q_ref_f32 else 0.0
         for a, b in zip(result.solutions, expected.solutions, strict=True):
             np.testing.assert_allclose(a, b, rtol=0, atol=tol)
-
-
-def test_the_compiled_path_needs_a_result_class_with_slots(ur5):
-    from dataclasses import dataclass
-
-    from kinframe._native import BranchSelector, ClosedFormPath
-
-    @dataclass
-    class Plain:
-        solutions: list
-        reason: object
-        position_error: float
-        orientation_error: float
-        iterations: int
-        method: str
-        details: dict
-
-    selector = BranchSelector(6, range(6))
-    check = (pin.forwardKinematics, pin.updateFramePlacement, ur5.model, ur5.data, 1, 1e-10, 1e-6)
-    with pytest.raises(TypeError, match="__slots__ field solutions"):
-        ClosedFormPath(selector, check, (Plain, "x", {}))
-    with pytest.raises(TypeError, match="check is"):
-        ClosedFormPath(selector, check[:5], (IKResult, "x", {}))
-    with pytest.raises(ValueError, match="needs a backend, a fallback"):
-        ClosedFormPath(selector, check, (IKResult, "x", {}), backend=print)
 
 
 # -- many targets at once -----------------------------------------------------------------------
@@ -561,7 +585,7 @@ def test_a_batch_gives_what_one_by_one_gives(ur5, ur5_targets):
                 one.position_error,
                 one.orientation_error,
             )
-    assert batch[-2].details["refined"] == 2 and batch[-1].reason == "out of reach"
+    assert batch[-2].details["refined"] == 2 and batch[-1].reason is IKReason.OUT_OF_REACH
     assert solver.solve_batch(np.empty((0, 4, 4))) == []
 
 
