@@ -8,11 +8,20 @@ Layers, one module each (see ``hardware/README.md``):
 
 * :mod:`kinframe_hardware.protocol` — Mark III commands and replies;
 * :mod:`kinframe_hardware.link` — the serial link (pyserial), timeouts and retries;
+* :mod:`kinframe_hardware.ports` — holding a local port exclusively, naming its holder;
 * :mod:`kinframe_hardware.controller` — motor moves, error registers, switches, host-kept positions;
+* :mod:`kinframe_hardware.motion` — move settings, run results, one motor's bookkeeping;
+* :mod:`kinframe_hardware.feed` — chunked moves within the outstanding-step budget;
 * :mod:`kinframe_hardware.calibration` — encoder counts ↔ joint angles;
+* :mod:`kinframe_hardware.plausibility` — the plausible calibration values and their checks;
 * :mod:`kinframe_hardware.homing` — finding the home switches;
 * :mod:`kinframe_hardware.journal` — the session journal;
 * :mod:`kinframe_hardware.arm` — :class:`RhinoArm`, a session with soft limits, FK and IK;
+* :mod:`kinframe_hardware.session` — a session's link, controller, journal, state and stops;
+* :mod:`kinframe_hardware.state` — :class:`ArmState`, the host's estimate of the arm;
+* :mod:`kinframe_hardware.limits` — the soft limits and the checks before any byte is sent;
+* :mod:`kinframe_hardware.world` — world-frame targets → joint values (kinframe's IK);
+* :mod:`kinframe_hardware.gripper` — opening and closing the gripper;
 * :mod:`kinframe_hardware.signals` — the stop signals while a session is open;
 * :mod:`kinframe_hardware.emulator` — an emulated controller on a pseudo-terminal;
 * :mod:`kinframe_hardware.cli` — ``kinframe rhino ...``.
@@ -49,13 +58,13 @@ __all__ = [
 ]
 
 _WHERE = {
-    "ArmState": ".arm",
+    "ArmState": ".state",
     "RhinoArm": ".arm",
     "Calibration": ".calibration",
     "default_calibration": ".calibration",
     "load_calibration": ".calibration",
     "MarkIIIController": ".controller",
-    "MotionSettings": ".controller",
+    "MotionSettings": ".motion",
     "EmulatorProcess": ".emulator.process",
     "CalibrationError": ".exceptions",
     "HomingError": ".exceptions",

@@ -7,12 +7,14 @@ tasks between the world frame and joint space. :class:`RhinoArm` does that on to
 
 * the state is the host-kept motor counts → joint angles
   (:mod:`kinframe_hardware.calibration`) → the tool pose by kinframe's forward kinematics
-  (``load_robot("rhino_xr").fk(q)``, frame ``tool``);
+  (``load_robot("rhino_xr").fk(q)``, frame ``tool``) (:mod:`kinframe_hardware.state`);
 * world-frame moves ask kinframe's IK (``solve_ik`` with a ``rhino_target``: the Rhino's closed
-  form, every branch), and take the branch within the soft limits nearest the current posture;
-* safety: targets outside the soft limits (the URDF's limits ∩ the calibration's ranges) or
-  unreachable are refused before any byte is sent; any error, timeout or KeyboardInterrupt
-  while the controller is being driven stops every motor (``Q``) before it reaches the caller;
+  form, every branch), and take the branch within the soft limits nearest the current posture
+  (:mod:`kinframe_hardware.world`);
+* safety: targets outside the soft limits (the URDF's limits ∩ the calibration's ranges,
+  :mod:`kinframe_hardware.limits`) or unreachable are refused before any byte is sent; any
+  error, timeout or KeyboardInterrupt while the controller is being driven stops every motor
+  (``Q``) before it reaches the caller (:mod:`kinframe_hardware.session`);
 * every catchable end of a session sends ``Q`` first: an exception, a normal close, and the
   stop signals SIGINT, SIGTERM, SIGHUP and SIGQUIT (:mod:`kinframe_hardware.signals`), which the
   session turns into exceptions (``KeyboardInterrupt``, ``SignalReceived``) while it is open. A
@@ -37,38 +39,27 @@ Example::
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator, Mapping, Sequence
-from contextlib import contextmanager
-from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from kinframe.exceptions import ConfigurationError, UnreachableTargetError
-from kinframe.ik import IKReason, solve_ik
+from kinframe.exceptions import ConfigurationError
 from kinframe.ik.analytic.rhino import rhino_target
 from kinframe.robot import Robot, load_robot
 
-from .calibration import (
-    JOINTS,
-    Calibration,
-    default_calibration,
-    load_calibration,
-)
+from .calibration import JOINTS, Calibration, default_calibration, load_calibration
 from .controller import MarkIIIController, MotionSettings
-from .exceptions import (
-    CalibrationError,
-    NotHomedError,
-    RhinoError,
-    SoftLimitError,
-    StopFailedError,
-)
-from .homing import HomingReport, HomingSettings, home_arm
-from .journal import Journal, resume_counts
-from .link import LinkSettings, RhinoLink
+from .exceptions import SoftLimitError
+from .gripper import GRIP_ACTIONS, Gripper
+from .homing import HomingReport, HomingSettings
+from .journal import Journal
+from .limits import EstimateMarginError, SoftLimits
+from .link import LinkSettings
 from .protocol import ProtocolSettings, check_motor
-from .signals import StopSignals, signal_exception
+from .session import REFUSALS, Session, SessionSettings
+from .state import ArmState
+from .world import solve_tool
 
 __all__ = [
     "GRIP_ACTIONS",
@@ -77,84 +68,6 @@ __all__ = [
     "EstimateMarginError",
     "RhinoArm",
 ]
-
-GRIP_ACTIONS = ("open", "close")
-
-#: Errors raised before anything is sent: the target was refused and every motor is idle.
-REFUSALS: tuple[type[Exception], ...] = (
-    SoftLimitError,
-    UnreachableTargetError,
-    NotHomedError,
-    ConfigurationError,
-    CalibrationError,
-)
-
-
-class EstimateMarginError(SoftLimitError):
-    """A target within the margin that estimated counts keep from a soft limit; nothing sent.
-
-    Attributes:
-        violations: one line per joint too near a limit.
-        margins: ``{joint: margin}`` [rad, m] of the joints that move.
-    """
-
-    def __init__(self, violations: Sequence[str], margins: Mapping[str, float], cuts: int):
-        self.violations = list(violations)
-        self.margins = dict(margins)
-        RhinoError.__init__(
-            self,
-            "target too near a soft limit for counts that are estimates, nothing sent: "
-            + "; ".join(self.violations)
-            + f" (a reset cut a move short {cuts} time(s) since homing, so each motor may be "
-            f"off by up to that many times its outstanding steps, and moves keep that margin "
-            f"from every limit; home the arm to move over the full range)",
-        )
-
-
-@dataclass(frozen=True, eq=False)
-class ArmState:
-    """The host's estimate of the arm.
-
-    Attributes:
-        counts: host-kept motor positions [counts], ``{motor: n}`` (zero at home).
-        q: joint values in URDF order (waist, shoulder, elbow, wrist_pitch, wrist_roll [rad],
-            gripper [m]).
-        T_world_tool: pose of the ``tool`` frame (DH frame 5) in the world frame, 4×4 [m].
-        homed: the counts are relative to the home landmarks (else to the power-up position).
-        exact: False when a reset cut a move short and some counts are estimates.
-        count_bounds: how far [counts] each motor's count may be from the truth, ``{motor:
-            n}`` (all 0 when exact).
-    """
-
-    counts: dict[str, int]
-    q: np.ndarray
-    T_world_tool: np.ndarray
-    homed: bool
-    exact: bool
-    count_bounds: dict[str, int] = field(default_factory=dict)
-
-    @property
-    def position(self) -> np.ndarray:
-        """Tool point in the world frame [m]."""
-        return self.T_world_tool[:3, 3].copy()
-
-    @property
-    def joints(self) -> dict[str, float]:
-        """``{joint name: value}`` [rad, m]."""
-        return dict(zip(JOINTS, (float(v) for v in self.q), strict=True))
-
-    def to_dict(self) -> dict:
-        """A JSON-friendly form (journal, ``--json`` output)."""
-        return {
-            "counts": dict(self.counts),
-            "q": self.q.tolist(),
-            "joints": self.joints,
-            "position": self.position.tolist(),
-            "T_world_tool": self.T_world_tool.tolist(),
-            "homed": self.homed,
-            "exact": self.exact,
-            "count_bounds": dict(self.count_bounds),
-        }
 
 
 class RhinoArm:
@@ -179,6 +92,11 @@ class RhinoArm:
             their default disposition (in the main thread) so that each stops the motors and
             closes the journal before the program ends; handlers a program set itself are
             left alone.
+
+    Collaborators: :class:`~kinframe_hardware.limits.SoftLimits` (``limits``),
+    :class:`~kinframe_hardware.gripper.Gripper` (``gripper``), the world-frame IK
+    (:func:`~kinframe_hardware.world.solve_tool`) and the open
+    :class:`~kinframe_hardware.session.Session` (link, controller, journal, safety stops).
     """
 
     def __init__(  # noqa: PLR0913  keyword-only settings of one session, each optional
@@ -204,60 +122,38 @@ class RhinoArm:
             calibration = load_calibration(calibration)
         self.calibration = calibration
         self.robot = robot or load_robot("rhino_xr")
-        if tuple(self.robot.joint_names) != JOINTS:
-            raise RhinoError(
-                f"the robot model must have joints {', '.join(JOINTS)}, "
-                f"got {', '.join(self.robot.joint_names)}"
-            )
-        # Soft limits: the URDF's limits and the calibration's ranges, whichever is tighter.
-        self.lower = np.maximum(self.robot.lower, calibration.lower)
-        self.upper = np.minimum(self.robot.upper, calibration.upper)
-        units = ("rad",) * (len(JOINTS) - 1) + ("m",)
-        for name, offset, lo, hi, unit in zip(
-            JOINTS, calibration.offsets, self.lower, self.upper, units, strict=True
-        ):
-            # Homing leaves every joint at its offset: it must be a posture within the limits.
-            if not lo <= offset <= hi:
-                raise CalibrationError(
-                    f"{name}: the offset {offset:.6g} {unit} is outside the soft limits "
-                    f"[{lo:.6g}, {hi:.6g}] {unit} (the robot model's limits ∩ the calibration "
-                    f"range)",
-                    calibration.source,
-                )
-        if not self.lower[-1] <= gripper_open <= self.upper[-1]:
-            raise RhinoError(
-                f"gripper_open {gripper_open} m is outside the gripper's range "
-                f"[{self.lower[-1]:g}, {self.upper[-1]:g}] m"
-            )
-        self.gripper_open = float(gripper_open)
-        if isinstance(gripper_squeeze, bool) or not 0 <= int(gripper_squeeze) <= 80:
-            raise RhinoError(
-                f"gripper_squeeze must be 0..80 counts (the gripper's whole travel is about "
-                f"70–80 counts), got {gripper_squeeze!r}"
-            )
-        self.gripper_squeeze = int(gripper_squeeze)
-        self.link_settings = link or LinkSettings()
-        self.protocol = protocol or ProtocolSettings()
-        self.motion = motion or MotionSettings()
-        self.homing_settings = homing or HomingSettings()
-        self.journal_path = Path(journal) if journal is not None else None
-        if resume and self.journal_path is None:
-            raise RhinoError("resume needs the journal of the previous session (journal=PATH)")
-        self.resume = resume
-        self.journal = Journal(None)
-        self._link: RhinoLink | None = None
-        self._controller: MarkIIIController | None = None
-        self._homed = False
-        self._handled: BaseException | None = None
-        self.catch_signals = bool(catch_signals)
-        self._signals = StopSignals()
-        # The journal's count of commands sent, right after the last Q (None: no Q yet):
-        # nothing sent since means every motor is already stopped.
-        self._stop_mark: int | None = None
-        self._stop_failed = False
-        # Resets that cut each motor's move short since it was homed (its count's error bound
-        # is that many times max_outstanding).
-        self._cuts: dict[str, int] = dict.fromkeys(calibration.motors, 0)
+        self.limits = SoftLimits.of(self.robot, calibration)
+        self.gripper = Gripper(self.limits, gripper_open, gripper_squeeze)
+        self.settings = SessionSettings(
+            link or LinkSettings(),
+            protocol or ProtocolSettings(),
+            motion or MotionSettings(),
+            homing or HomingSettings(),
+            Path(journal) if journal is not None else None,
+            resume,
+            catch_signals,
+        )
+        self._session = Session(self.port, calibration, self.robot, self.settings)
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Soft lower limits [rad ×5, m] (the URDF's limits ∩ the calibration's ranges)."""
+        return self.limits.lower
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Soft upper limits [rad ×5, m]."""
+        return self.limits.upper
+
+    @property
+    def journal(self) -> Journal:
+        """The session journal (a journal that keeps nothing until the session opens)."""
+        return self._session.journal
+
+    @property
+    def journal_path(self) -> Path | None:
+        """Where the journal is kept, or None."""
+        return self.settings.journal
 
     # -- lifetime -------------------------------------------------------------------------------
     def open(self) -> RhinoArm:
@@ -265,213 +161,43 @@ class RhinoArm:
 
         From here until :meth:`close`, the stop signals are caught (``catch_signals``).
         """
-        resumed = (
-            resume_counts(self.journal_path, self.port)
-            if self.resume and self.journal_path is not None
-            else None
-        )
-        self.journal = Journal(self.journal_path)
-        self._signals = StopSignals()
-        self.journal.guard = self._signals  # a signal never cuts a record in two
-        if self.catch_signals:
-            self._signals.install()
-        self.journal.record(
-            "open",
-            port=self.port,
-            link=_plain(self.link_settings),
-            protocol=_plain(self.protocol),
-            motion=_plain(self.motion),
-            homing=_plain(self.homing_settings),
-            calibration=self.calibration.to_dict(),
-            calibration_source=self.calibration.source,
-            resume=resumed is not None,
-        )
-        self._link = RhinoLink(self.port, self.link_settings, self.journal)
-        try:
-            self._link.open()
-        except BaseException as exc:
-            self.journal.record(
-                "error", operation="open", type=type(exc).__name__, message=str(exc)
-            )
-            self._close(exc)
-            raise
-        self._controller = MarkIIIController(self._link, self.protocol, self.motion, self.journal)
-        try:
-            with self._guard("connect"):
-                self._send_stop()
-                if resumed is not None:
-                    self._controller.set_positions(resumed)
-                    self._homed = True
-        except BaseException as exc:
-            self._close(exc)  # __exit__ does not run when __enter__ fails
-            raise
-        self._record_state()
+        self._session.open()
         return self
 
     def close(self) -> None:
         """End the session: stop every motor (``Q``, unless nothing was sent since the last
         one), record the last state, close the link and the journal, and give the stop
         signals back their handlers. A stop signal received meanwhile is raised here."""
-        self._close(None)
-
-    def _close(self, ending: BaseException | None) -> None:
-        signals = self._signals
-        signals.depth += 1  # nothing cuts the close short; a signal waits for its end
-        try:
-            if self._controller is not None:
-                controller = self._controller
-                stopped = True
-                if self._stop_mark != self.journal.sends and not self._stop_failed:
-                    # A normal end too: whatever may still be queued must not run on alone.
-                    try:
-                        self._send_stop()
-                        self.journal.record("event", what="stop_all", at="close")
-                    except RhinoError as exc:
-                        stopped = False
-                        self.journal.record("stop", ok=False, error=str(exc))
-                # A refused target (the exception ending a `with` block) sent nothing: clean.
-                clean = (
-                    stopped
-                    and self._handled is None
-                    and all(
-                        controller.is_idle(m) and controller.is_exact(m)
-                        for m in self.calibration.motors
-                    )
-                )
-                extra = {"signals": list(signals.received)} if signals.received else {}
-                self.journal.record(
-                    "close",
-                    clean=clean,
-                    homed=self._homed,
-                    counts=controller.positions(self.calibration.motors),
-                    **extra,
-                )
-        finally:
-            try:
-                if self._link is not None:
-                    self._link.close()
-                self._link = None
-                self._controller = None
-                self.journal.close()
-            finally:
-                signals.restore()
-                signals.depth -= 1
-        pending = signals.take_pending()
-        if pending is not None and ending is None:
-            # Received while closing a session that was ending normally: it ends the program
-            # now, as it would have without the session.
-            raise signal_exception(pending)
+        self._session.close(None)
 
     def __enter__(self) -> RhinoArm:
         return self.open()
 
     def __exit__(self, exc_type, exc, tb) -> None:
-        try:
-            if (
-                exc is not None
-                and exc is not self._handled
-                and not isinstance(exc, REFUSALS)
-                and self._controller is not None
-            ):
-                # An error in the caller's code inside the session (or a stop signal between
-                # two commands): stop everything too. (A refused target sent nothing and left
-                # every motor idle: nothing to stop.)
-                self._abort("session", exc)
-        except BaseException as failure:
-            self._close(failure)
-            raise
-        self._close(exc)
-
-    # -- safety ---------------------------------------------------------------------------------
-    @contextmanager
-    def _guard(self, operation: str) -> Iterator[MarkIIIController]:
-        """Drive the controller; on ANY exception stop all motors before re-raising."""
-        controller = self._require_open()
-        try:
-            yield controller
-        except BaseException as exc:
-            self._abort(operation, exc)
-            raise
-
-    def _abort(self, operation: str, exc: BaseException) -> None:
-        # A second signal (or the first, arriving now) must not cut the stop short: it is
-        # raised once the motors are stopped and the stop is journaled.
-        with self._signals:
-            self._handled = exc
-            self.journal.record(
-                "error", operation=operation, type=type(exc).__name__, message=str(exc)
-            )
-            controller = self._controller
-            if controller is None:
-                return
-            if self._stop_mark == self.journal.sends:
-                # Nothing was sent since the last Q: every motor is stopped already.
-                self.journal.record(
-                    "stop",
-                    ok=True,
-                    counts=controller.positions(self.calibration.motors),
-                    already=True,
-                )
-                return
-            try:
-                self._send_stop()
-            except RhinoError as stop_error:
-                self.journal.record("stop", ok=False, error=str(stop_error))
-                failure = StopFailedError(exc, stop_error)
-                self._handled = failure
-                raise failure from exc
-            self.journal.record(
-                "stop", ok=True, counts=controller.positions(self.calibration.motors)
-            )
-
-    def _send_stop(self) -> None:
-        """``Q``: every motor stops; motors it cut short widen their counts' error bound."""
-        controller = self._require_open()
-        moving = [m for m in self.calibration.motors if not controller.is_idle(m)]
-        try:
-            controller.reset()
-        except RhinoError:
-            self._stop_failed = True
-            raise
-        self._stop_mark = self.journal.sends
-        for motor in moving:
-            self._cuts[motor] += 1
-
-    def _require_open(self) -> MarkIIIController:
-        if self._controller is None:
-            raise RhinoError("the session is not open: use `with RhinoArm(port) as arm:`")
-        return self._controller
-
-    def _require_homed(self) -> None:
-        if not self._homed:
-            raise NotHomedError(
-                "the arm is not homed: the host does not know where the joints are; call "
-                "home it first (home() in Python, `home` in a session, `kinframe rhino home`), or "
-                "resume a cleanly closed session's journal"
-            )
+        self._session.end(exc)
 
     # -- state ----------------------------------------------------------------------------------
     @property
     def homed(self) -> bool:
         """True once :meth:`home` succeeded (or a session was resumed)."""
-        return self._homed
+        return self._session.homed
 
     @property
     def controller(self) -> MarkIIIController:
         """The motor-level driver (for low-level use; moves through it skip the soft limits)."""
-        return self._require_open()
+        return self._session.require_open()
 
     def state(self) -> ArmState:
         """The current estimate: counts → joint angles → tool pose (journaled).
 
         Reads the error registers of motors not known to be idle; idle motors cost no traffic.
         """
-        controller = self._require_open()
-        with self._guard("state"):
+        controller = self._session.require_open()
+        with self._session.guard("state"):
             for motor in self.calibration.motors:
                 if not controller.is_idle(motor):
                     controller.read_outstanding(motor)
-        return self._record_state()
+        return self._session.record_state()
 
     def count_bounds(self) -> dict[str, int]:
         """How far [counts] each motor's host-kept count may be from the truth, ``{motor: n}``.
@@ -480,48 +206,15 @@ class RhinoArm:
         outstanding, at most ``motion.max_outstanding``; each such cut since the motor was
         homed adds that bound. 0 for a motor whose count is exact.
         """
-        controller = self._require_open()
-        bounds = {}
-        for motor in self.calibration.motors:
-            cuts = self._cuts[motor]
-            if not controller.is_exact(motor):
-                cuts = max(cuts, 1)  # cut short by a reset this session did not make itself
-            bounds[motor] = cuts * self.motion.max_outstanding
-        return bounds
-
-    def _estimate(self) -> ArmState:
-        controller = self._require_open()
-        counts = controller.positions(self.calibration.motors)
-        q = self.calibration.counts_to_q(counts)
-        return ArmState(
-            counts=counts,
-            q=q,
-            T_world_tool=self.robot.fk(q, "tool").copy(),
-            homed=self._homed,
-            exact=all(controller.is_exact(m) for m in self.calibration.motors),
-            count_bounds=self.count_bounds(),
-        )
-
-    def _record_state(self) -> ArmState:
-        state = self._estimate()
-        self.journal.record(
-            "state",
-            counts=state.counts,
-            q=state.q,
-            position=state.position,
-            homed=state.homed,
-            exact=state.exact,
-        )
-        return state
+        return self._session.count_bounds()
 
     def switches(self) -> dict[str, bool]:
         """Home switch states ``{motor: closed}`` for A–H."""
-        with self._guard("switches") as controller:
+        with self._session.guard("switches") as controller:
             closed = controller.switches()
         self.journal.record("event", what="switches", closed=closed)
         return closed
 
-    # -- homing ---------------------------------------------------------------------------------
     def home(self) -> HomingReport:
         """Home every axis (PROTOCOL.md's robust procedure); the arm ends at q = the offsets.
 
@@ -529,14 +222,7 @@ class RhinoArm:
             HomingError: a switch never closed, a motor stalls both ways, or the gripper never
                 stalls; all motors are stopped first.
         """
-        with self._guard("home") as controller:
-            self._homed = False
-            report = home_arm(controller, self.calibration, self.homing_settings, self.journal)
-            self._homed = True
-            self._handled = None  # every position is exact again
-            self._cuts = dict.fromkeys(self.calibration.motors, 0)
-        self._record_state()
-        return report
+        return self._session.home()
 
     # -- joint space ----------------------------------------------------------------------------
     def check_target(self, q_target: ArrayLike) -> np.ndarray:
@@ -547,72 +233,33 @@ class RhinoArm:
         Raises:
             ConfigurationError: wrong size or non-finite values.
             SoftLimitError: some joint outside the soft limits.
+            EstimateMarginError: some joint that moves too near a limit for estimated counts.
         """
         values = np.asarray(q_target, dtype=float).reshape(-1)
         if values.shape == (len(JOINTS) - 1,):
-            values = np.append(values, self._estimate().q[-1])
+            values = np.append(values, self._session.estimate().q[-1])
         q = self.robot.check_q(values)
-        violations = self._violations(q, self.lower, self.upper)
-        if violations:
+        try:
+            self.limits.check(q)
+        except SoftLimitError as exc:
             self.journal.record(
-                "event", what="refused", reason="soft limits", q=q, violations=violations
+                "event", what="refused", reason="soft limits", q=q, violations=exc.violations
             )
-            raise SoftLimitError(violations)
-        lower, upper, margins = self._estimate_limits(q)
-        violations = self._violations(q, lower, upper)
-        if violations:
+            raise
+        now = self._session.estimate()
+        try:
+            self.limits.check_margin(q, now, self._session.cuts)
+        except EstimateMarginError as exc:
             self.journal.record(
                 "event",
                 what="refused",
                 reason="estimate margin",
                 q=q,
-                violations=violations,
-                count_bounds=self.count_bounds(),
+                violations=exc.violations,
+                count_bounds=now.count_bounds,
             )
-            cuts = max(self._cuts.values(), default=0) or 1
-            raise EstimateMarginError(violations, margins, cuts)
+            raise
         return q
-
-    @staticmethod
-    def _violations(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> list[str]:
-        units = ["rad"] * (len(JOINTS) - 1) + ["m"]
-        return [
-            f"{name}={v:.6g} not in [{lo:.6g}, {hi:.6g}] {unit}"
-            for name, v, lo, hi, unit in zip(JOINTS, q, lower, upper, units, strict=True)
-            if not lo - 1e-12 <= v <= hi + 1e-12
-        ]
-
-    def _estimate_limits(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:
-        """The soft limits a move to ``q`` must keep while the counts are estimates.
-
-        Each joint that moves keeps, from both of its limits, the joint error the motors' count
-        bounds allow (:meth:`count_bounds` through the calibration); a joint that keeps its
-        value is where it already is and is not narrowed. Returns (lower, upper, {joint:
-        margin} of the joints narrowed).
-        """
-        bounds = self.count_bounds()
-        if not any(bounds.values()):
-            return self.lower, self.upper, {}
-        margin = self.calibration.q_margin(bounds)
-        moving = np.abs(q - self._estimate().q) > 1e-12
-        margin = np.where(moving, margin, 0.0)
-        narrowed = {n: float(m) for n, m in zip(JOINTS, margin, strict=True) if m > 0}
-        return self.lower + margin, self.upper - margin, narrowed
-
-    def _targets(self, q: np.ndarray) -> dict[str, int]:
-        """Motor counts for ``q``, checked to map back onto it (a calibration fault sends
-        nothing)."""
-        targets = self.calibration.counts_by_motor(q)
-        back = self.calibration.counts_to_q(targets)
-        # Rounding to whole counts moves a joint by half a count of each motor it involves.
-        allowed = 0.5 * self.calibration.q_margin(dict.fromkeys(targets, 1)) + 1e-9
-        if np.any(np.abs(back - q) > allowed):
-            raise CalibrationError(
-                f"the counts {targets} do not map back onto the target (a calibration fault); "
-                f"nothing sent",
-                self.calibration.source,
-            )
-        return targets
 
     def move_joints(self, q_target: ArrayLike, timeout: float | None = None) -> ArmState:
         """Move to joint values (waist..wrist_roll [rad], optional gripper [m]) and wait.
@@ -631,17 +278,17 @@ class RhinoArm:
             StallError, MotionTimeoutError, RhinoLinkError: during the move (motors stopped).
         """
         q = self.check_target(q_target)
-        self._require_homed()
-        targets = self._targets(q)
+        self._session.require_homed()
+        targets = self.limits.counts(q)
         self.journal.record("event", what="move", q=q, targets=targets)
-        with self._guard("move") as controller:
+        with self._session.guard("move") as controller:
             controller.run(targets, timeout)
-        return self._record_state()
+        return self._session.record_state()
 
     def jog(self, joint: str, delta: float, timeout: float | None = None) -> ArmState:
         """Move one joint (name or motor letter) by ``delta`` [rad, or m for the gripper]."""
         index = self.calibration.motors.index(self.calibration.joint(joint).motor)
-        q = self._estimate().q
+        q = self._session.estimate().q
         q[index] += float(delta)
         return self.move_joints(q, timeout)
 
@@ -662,61 +309,7 @@ class RhinoArm:
                 f"a tool position has 3 coordinates x, y, z [m], got {point.size}"
             )
         goal = rhino_target(point, pitch=pitch, roll=roll)
-        where = (
-            f"tool at ({', '.join(f'{v:g}' for v in goal.position)}) m, pitch {pitch:g}, "
-            f"roll {roll:g} rad"
-        )
-        q_now = self._estimate().q
-        # The resolution layer picks the Rhino's closed form from the model and returns every
-        # branch within the URDF's limits, nearest to q_now first.
-        result = solve_ik(self.robot, goal, "tool", method="analytic", q0=q_now)
-        if not result.solutions:
-            self.journal.record(
-                "event", what="refused", reason=result.message, target=goal.position
-            )
-            raise UnreachableTargetError(
-                f"{where} is not reachable ({result.message or 'no solution'}); nothing sent",
-                reason=(result.reason or IKReason.OUT_OF_REACH).value,
-            )
-        best = self._nearest_admissible(result.solutions, q_now, where, goal.position)
-        reached = self.robot.fk(best, "tool")[:3, 3]
-        miss = float(np.linalg.norm(reached - goal.position))
-        if miss > 1e-6:
-            raise RhinoError(
-                f"the IK solution misses {where} by {miss:.3g} m (a solver fault); nothing sent"
-            )
-        return best
-
-    def _nearest_admissible(
-        self, solutions: Sequence[np.ndarray], q_now: np.ndarray, where: str, point: np.ndarray
-    ) -> np.ndarray:
-        """The IK solution within the soft limits (and the estimate margin) nearest ``q_now``,
-        the gripper kept at its opening."""
-        candidates = []
-        narrowed = False
-        for solution in solutions:
-            q = np.asarray(solution, dtype=float).reshape(-1).copy()
-            q[-1] = q_now[-1]  # the gripper keeps its opening
-            if self._violations(q, self.lower, self.upper):
-                continue
-            lower, upper, _ = self._estimate_limits(q)
-            if self._violations(q, lower, upper):
-                narrowed = True
-                continue
-            candidates.append(q)
-        if not candidates:
-            self.journal.record("event", what="refused", reason="soft limits", target=point)
-            why = (
-                " (narrowed by the margin estimated counts keep until the arm is homed again)"
-                if narrowed
-                else ""
-            )
-            raise UnreachableTargetError(
-                f"{where}: every IK solution is outside the soft limits{why}; nothing sent",
-                reason=IKReason.OUTSIDE_LIMITS.value,
-            )
-        # The branch nearest the current posture moves the arm least.
-        return min(candidates, key=lambda q: float(np.linalg.norm(q[:-1] - q_now[:-1])))
+        return solve_tool(self.robot, self.limits, goal, self._session.estimate(), self.journal)
 
     def move_to(
         self,
@@ -731,7 +324,7 @@ class RhinoArm:
         Unreachable targets and solutions outside the soft limits are refused before any byte
         is sent. See :meth:`solve` and :meth:`move_joints`.
         """
-        self._require_homed()
+        self._session.require_homed()
         q = self.solve(position, pitch, roll)
         self.journal.record(
             "event",
@@ -743,48 +336,31 @@ class RhinoArm:
         )
         return self.move_joints(q, timeout)
 
-    # -- gripper --------------------------------------------------------------------------------
+    # -- gripper and stopping -------------------------------------------------------------------
     def grip(self, action: str, timeout: float | None = None) -> ArmState:
         """``"open"``: open to ``gripper_open`` [m]. ``"close"``: close until the jaws stall
         (on an object or on each other), then stop the motor there."""
-        if action not in GRIP_ACTIONS:
-            raise RhinoError(f"grip action {action!r} is not 'open' or 'close'")
+        self.gripper.check_action(action)
         if action == "open":
-            q = self._estimate().q
-            q[-1] = self.gripper_open
-            return self.move_joints(q, timeout)
-        self._require_homed()
-        gripper = self.calibration.joint("gripper")
-        q_closed = self._estimate().q
-        q_closed[-1] = self.lower[-1]
-        closed = self.calibration.q_to_counts(q_closed)[-1]
-        target = int(closed) - gripper.sign * self.gripper_squeeze
-        with self._guard("grip") as controller:
-            result = controller.run({gripper.motor: target}, timeout, on_stall="stop")
-            stalled = gripper.motor in result.stalled
+            return self.move_joints(self.gripper.opened(self._session.estimate().q), timeout)
+        self._session.require_homed()
+        motor, target = self.gripper.close_target(self._session.estimate().q)
+        with self._session.guard("grip") as controller:
+            result = controller.run({motor: target}, timeout, on_stall="stop")
+            stalled = motor in result.stalled
         self.journal.record("event", what="grip", action=action, stalled=stalled)
-        return self._record_state()
+        return self._session.record_state()
 
-    # -- stopping -------------------------------------------------------------------------------
     def stop(self, motor: str) -> ArmState:
         """Stop one motor (letter or joint name): read ``M?`` and send the opposite move."""
         letter = self.calibration.joint(motor).motor if len(motor) > 1 else check_motor(motor)
-        with self._guard("stop") as controller:
+        with self._session.guard("stop") as controller:
             controller.stop(letter)
-        return self._record_state()
+        return self._session.record_state()
 
     def stop_all(self) -> ArmState:
         """``Q``: reset the controller, stopping every motor at once."""
-        with self._guard("stop_all"):
-            self._send_stop()
+        with self._session.guard("stop_all"):
+            self._session.send_stop()
         self.journal.record("event", what="stop_all")
-        return self._record_state()
-
-
-def _plain(settings: LinkSettings | ProtocolSettings | MotionSettings | HomingSettings) -> dict:
-    """A settings dataclass as a JSON-friendly dict (for the journal)."""
-    out = {}
-    for f in fields(settings):
-        value = getattr(settings, f.name)
-        out[f.name] = dict(value) if isinstance(value, Mapping) else value
-    return out
+        return self._session.record_state()

@@ -9,7 +9,9 @@ has steps of one direction outstanding, except for the instant of :meth:`~MarkII
 (the opposite move), after which the driver waits for the register to read zero.
 
 Moves larger than one command's range, or than the controller's outstanding-step budget, are
-fed in chunks by :meth:`~MarkIIIController.run`, topping up as the registers drain.
+fed in chunks by :meth:`~MarkIIIController.run`, topping up as the registers drain
+(:mod:`kinframe_hardware.feed`); :mod:`kinframe_hardware.motion` holds the settings of moves and
+the bookkeeping of each motor.
 
 **What the host vouches for.** A register only drains, so a reading above what can be
 outstanding is a garbled reply and is asked again. That bound is the largest of the last
@@ -25,19 +27,13 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
 
-from .exceptions import (
-    MotionTimeoutError,
-    ReplyError,
-    RhinoError,
-    RhinoLinkError,
-    StallError,
-)
+from .exceptions import MotionTimeoutError, ReplyError, RhinoError, RhinoLinkError
+from .feed import ChunkedMoves
 from .journal import Journal
 from .link import RhinoLink
+from .motion import MotionSettings, MotorState, RunResult
 from .protocol import (
-    MAX_REPLY_VALUE,
     MOTORS,
     QUERY_SWITCHES_AB,
     QUERY_SWITCHES_CH,
@@ -55,142 +51,6 @@ __all__ = ["MarkIIIController", "MotionSettings", "RunResult"]
 #: Identical readings in a row that confirm a stalled register's steps before they are
 #: cancelled.
 CONSISTENT_READS = 3
-
-
-@dataclass(frozen=True)
-class MotionSettings:
-    """How moves are fed and watched.
-
-    Attributes:
-        max_outstanding: steps kept outstanding per motor at most (PROTOCOL.md: about 95, the
-            largest value a reply byte carries).
-        top_up: send a top-up once at least this many steps fit in the budget (or the rest of
-            the move, if smaller), so that a move is not fed one step at a time.
-        poll_interval: pause between rounds of error-register queries [s].
-        stall_time: a motor whose register has not drained for this long is stalled [s].
-        idle_reads: consecutive zero readings that confirm a motor has finished (a garbled
-            reply reading as zero must not end a move early).
-        bound_reads: readings the register bound is taken over (at least 2): a reading is
-            plausible up to the largest of the last ``bound_reads`` readings plus the steps
-            sent since, so no single garbled reading lowers the bound (and with it the room
-            for top-ups, or what counts as progress against a stall).
-        nominal_rate: steps per second assumed to size default move timeouts [steps/s].
-        timeout_factor: default timeout = factor × (largest move / nominal rate) + margin.
-        timeout_margin: fixed part of the default timeout [s].
-    """
-
-    max_outstanding: int = 95
-    top_up: int = 16
-    poll_interval: float = 0.02
-    stall_time: float = 0.5
-    idle_reads: int = 2
-    bound_reads: int = 5
-    nominal_rate: float = 150.0
-    timeout_factor: float = 3.0
-    timeout_margin: float = 2.0
-
-    def __post_init__(self) -> None:
-        if not 1 <= self.max_outstanding <= MAX_REPLY_VALUE:
-            raise RhinoError(
-                f"max_outstanding must be 1..{MAX_REPLY_VALUE} (one reply byte), "
-                f"got {self.max_outstanding}"
-            )
-        if not 1 <= self.top_up <= self.max_outstanding:
-            raise RhinoError(f"top_up must be 1..max_outstanding, got {self.top_up}")
-        if self.poll_interval < 0 or not self.stall_time > 0:
-            raise RhinoError("poll_interval must be ≥ 0 s and stall_time > 0 s")
-        if self.idle_reads < 1:
-            raise RhinoError(f"idle_reads must be at least 1, got {self.idle_reads}")
-        if self.bound_reads < 2:
-            raise RhinoError(
-                f"bound_reads must be at least 2 (one reading must not move the bound), "
-                f"got {self.bound_reads}"
-            )
-        if not self.nominal_rate > 0 or self.timeout_factor <= 0 or self.timeout_margin < 0:
-            raise RhinoError("nominal_rate and timeout_factor must be > 0, timeout_margin ≥ 0")
-
-    def default_timeout(self, largest_move: int) -> float:
-        """Timeout [s] for a move whose largest motor travel is ``largest_move`` steps."""
-        return self.timeout_factor * abs(largest_move) / self.nominal_rate + self.timeout_margin
-
-
-@dataclass(frozen=True)
-class RunResult:
-    """What :meth:`MarkIIIController.run` did.
-
-    Attributes:
-        stalled: motors that stalled and were stopped (only with ``on_stall="stop"``).
-        duration: wall time of the move [s].
-        commands: commands written (moves and queries).
-    """
-
-    stalled: tuple[str, ...]
-    duration: float
-    commands: int
-
-
-class _Motor:
-    """Host-side bookkeeping of one motor (mutable, private to the controller)."""
-
-    __slots__ = ("commanded", "direction", "exact", "idle", "outstanding", "recent", "slack")
-
-    def __init__(self, bound_reads: int) -> None:
-        self.commanded = 0  # sum of the steps sent since the zero [counts]
-        self.outstanding = 0  # signed estimate of the steps not yet done
-        self.direction = 0  # sign of the pending motion
-        self.idle = True  # register confirmed at zero and nothing sent since
-        self.exact = True  # False after a reset cut a move short, or a disturbance
-        self.slack = 0  # extra steps a reading may show (the instant after a stop)
-        # The last readings (magnitudes), each raised by the steps sent since it was taken.
-        self.recent = [0] * bound_reads
-
-    @property
-    def position(self) -> int:
-        return self.commanded - self.outstanding
-
-    @property
-    def bound(self) -> int:
-        """Most steps that can be outstanding, as far as the readings vouch for."""
-        return max(self.recent)
-
-    @property
-    def level(self) -> int:
-        """The median of the last three readings: one garbled reading does not move it."""
-        last = sorted(self.recent[-3:])
-        return last[len(last) // 2]
-
-    def sent(self, steps: int) -> None:
-        self.recent = [r + abs(steps) for r in self.recent]
-
-    def read(self, magnitude: int) -> None:
-        self.recent = [*self.recent[1:], magnitude]
-
-    def settle(self) -> None:
-        """The register is known to be zero (confirmed, or after a reset)."""
-        self.recent = [0] * len(self.recent)
-
-    def at_rest(self) -> None:
-        """The register was confirmed at zero: nothing is outstanding any more."""
-        self.idle = True
-        self.direction = 0
-        self.settle()
-
-
-@dataclass
-class _Feed:
-    """One motor's part of :meth:`MarkIIIController.run` (mutable).
-
-    Attributes:
-        rest: steps of its travel not sent yet.
-        progress: when its register last drained [s, monotonic].
-        zeros: zero readings in a row since the whole travel was sent.
-        stalled: it stalled and was stopped.
-    """
-
-    rest: int
-    progress: float
-    zeros: int = 0
-    stalled: bool = False
 
 
 class MarkIIIController:
@@ -215,10 +75,11 @@ class MarkIIIController:
         self.protocol = protocol or ProtocolSettings()
         self.motion = motion or MotionSettings()
         self.journal = journal or link.journal
-        self._motors = {m: _Motor(self.motion.bound_reads) for m in MOTORS}
+        self._motors = {m: MotorState(self.motion.bound_reads) for m in MOTORS}
         self.commands = 0
         self._disturbances: list[str] = []
         self._link_seen = 0
+        self._moves = ChunkedMoves(self, self._motors)
 
     # -- host-kept positions --------------------------------------------------------------------
     def position(self, motor: str) -> int:
@@ -275,12 +136,9 @@ class MarkIIIController:
             state.exact = True
         self.journal.record("event", what="rebase", counts=self.positions())
 
-    def _idle_motor(self, motor: str, what: str) -> _Motor:
+    def _idle_motor(self, motor: str, what: str) -> MotorState:
         motor = check_motor(motor)
-        state = self._motors[motor]
-        if not state.idle:
-            raise RhinoError(f"cannot {what} motor {motor} while it moves; wait or stop it")
-        return state
+        return self._motors[motor].require_idle(motor, what)
 
     # -- commands -------------------------------------------------------------------------------
     def send_move(self, motor: str, steps: int) -> None:
@@ -467,92 +325,7 @@ class MarkIIIController:
         """
         if on_stall not in ("raise", "stop"):
             raise RhinoError(f"on_stall must be 'raise' or 'stop', got {on_stall!r}")
-        start = time.monotonic()
-        commands0 = self.commands
-        travel = self._travel(targets)
-        if timeout is None:
-            timeout = self.motion.default_timeout(max((abs(d) for d in travel.values()), default=0))
-        deadline = start + timeout
-        active = {motor: _Feed(rest, start) for motor, rest in travel.items()}
-        stalled: list[str] = []
-        while active:
-            for motor, feed in active.items():
-                self._top_up(motor, feed)
-            if self.motion.poll_interval:
-                time.sleep(self.motion.poll_interval)
-            now = time.monotonic()
-            for motor, feed in list(active.items()):
-                if self._poll(motor, feed, now, on_stall):
-                    del active[motor]
-                    if feed.stalled:
-                        stalled.append(motor)
-            if active and time.monotonic() > deadline:
-                pending = {
-                    m: abs(self._motors[m].outstanding) + abs(f.rest) for m, f in active.items()
-                }
-                raise MotionTimeoutError(timeout, pending)
-        return RunResult(tuple(stalled), time.monotonic() - start, self.commands - commands0)
-
-    def _travel(self, targets: Mapping[str, int]) -> dict[str, int]:
-        """The steps each motor must travel to its target (motors already there left out)."""
-        travel: dict[str, int] = {}
-        for motor, target in targets.items():
-            state = self._idle_motor(motor, "move")
-            delta = int(target) - state.commanded
-            if delta:
-                travel[check_motor(motor)] = delta
-        return travel
-
-    def _budget(self, positive: bool) -> int:
-        """The most steps of one direction that may be outstanding."""
-        budget = self.motion.max_outstanding
-        if positive or self.protocol.outstanding != "signed":
-            return budget
-        return min(budget, -self.protocol.min_outstanding)  # a negative register reads ≥ −32
-
-    def _top_up(self, motor: str, feed: _Feed) -> None:
-        """Send the next chunk of ``motor``'s travel once enough of it fits in the budget."""
-        if not feed.rest:
-            return
-        forward = feed.rest > 0
-        # The bound, not the last reading: a garbled low reading must not let the register be
-        # filled past what one reply byte can report.
-        room = self._budget(forward) - self._motors[motor].bound
-        if room >= min(self.motion.top_up, abs(feed.rest)):
-            one_command = self.protocol.step_max if forward else -self.protocol.step_min
-            chunk = min(abs(feed.rest), room, one_command)
-            chunk = chunk if forward else -chunk
-            self.send_move(motor, chunk)
-            feed.rest -= chunk
-            feed.zeros = 0
-
-    def _poll(self, motor: str, feed: _Feed, now: float, on_stall: str) -> bool:
-        """Read ``motor``'s register once; True when the motor leaves the run (its move is
-        confirmed done, or it stalled and was stopped)."""
-        state = self._motors[motor]
-        # Progress is the median of the last readings going down, not one reading below the
-        # last: a garbled low reading must not hide a stall.
-        before = state.level
-        value = self.read_outstanding(motor)
-        if state.level < before or value == 0:
-            feed.progress = now
-        if value == 0 and feed.rest == 0:
-            feed.zeros += 1
-            if feed.zeros < self.motion.idle_reads:
-                return False
-            state.at_rest()
-            return True
-        feed.zeros = 0
-        stuck = now - feed.progress
-        if not value or stuck <= self.motion.stall_time:
-            return False
-        self.journal.record("event", what="stall", motor=motor, outstanding=value, stuck=stuck)
-        if on_stall == "raise":
-            raise StallError(motor, abs(value), stuck)
-        self.stop(motor, stalled=True)
-        feed.rest = 0
-        feed.stalled = True
-        return True
+        return self._moves.run(targets, timeout, on_stall)
 
     def move_by(
         self, motor: str, steps: int, timeout: float | None = None, on_stall: str = "raise"

@@ -6,13 +6,9 @@ Every read has a timeout; a missing or invalid reply is retried a bounded number
 then raises :class:`~kinframe_hardware.exceptions.RhinoLinkError` naming the port, the command
 and what came back. pyserial's own exceptions never escape.
 
-A local port is opened exclusively: an ``flock`` (pyserial's ``exclusive=True``) that every
-kinframe session takes, and ``TIOCEXCL``, which makes the kernel refuse any other open of the
-device to unprivileged programs. A second session on the same controller would reset it (``Q``)
-under the first; it is refused instead with
-:class:`~kinframe_hardware.exceptions.PortInUseError` naming the holder, found from a small
-record (pid, command, start time) that each session leaves in the runtime folder, or on Linux
-from ``/proc/locks``.
+A local port is opened exclusively (:mod:`kinframe_hardware.ports`): a second session on the
+same controller would reset it (``Q``) under the first; it is refused instead with
+:class:`~kinframe_hardware.exceptions.PortInUseError` naming the holder.
 
 Bytes nobody asked for (waiting before a query when no earlier reply was late) mean that
 something else spoke to the controller or the controller reset: the link lists them in
@@ -21,23 +17,17 @@ something else spoke to the controller or the controller reset: the link lists t
 
 from __future__ import annotations
 
-import errno
-import json
-import os
-import stat
-import sys
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any, TypeVar
 
 from .exceptions import PortInUseError, ReplyError, RhinoLinkError
 from .journal import Journal
+from .ports import IN_USE, TIOCGEXCL, PortHold, find_holder, is_pseudo_terminal
 from .protocol import CR, RESET, printable
 
-__all__ = ["LinkSettings", "RhinoLink", "find_holder"]
+__all__ = ["TIOCGEXCL", "LinkSettings", "RhinoLink", "find_holder"]
 
 T = TypeVar("T")
 
@@ -110,138 +100,6 @@ def _open_errors(serial) -> tuple[type[BaseException], ...]:
     return (*_port_errors(serial), ValueError)
 
 
-#: Linux ``TIOCGEXCL``: reads a terminal's exclusive flag (Python's termios module lacks it).
-TIOCGEXCL = 0x80045440
-#: errno values meaning "someone else holds the port": the flock is taken (EWOULDBLOCK), or
-#: the device was opened with TIOCEXCL (EBUSY).
-_IN_USE = {errno.EWOULDBLOCK, errno.EAGAIN, errno.EBUSY}
-
-
-def _device_number(port: str) -> int | None:
-    """The device number of a local character device (symlinks followed), else None."""
-    try:
-        st = os.stat(port)
-    except (OSError, ValueError):
-        return None
-    return st.st_rdev if stat.S_ISCHR(st.st_mode) else None
-
-
-def _record_path(device: int) -> Path:
-    """Where the holder of a device leaves its record: the user's runtime folder."""
-    base = os.environ.get("XDG_RUNTIME_DIR")
-    if base and os.path.isdir(base) and os.access(base, os.W_OK):
-        folder = Path(base) / "kinframe"
-    else:
-        uid = os.getuid() if hasattr(os, "getuid") else "user"
-        folder = Path(tempfile.gettempdir()) / f"kinframe-{uid}"
-    return folder / f"port-{os.major(device)}-{os.minor(device)}.json"
-
-
-def _describe_command(argv: list[str]) -> str:
-    """``kinframe rhino session`` from ``[".../kinframe", "rhino", "session", "--port", ...]``:
-    the program and its sub-commands, up to the first option."""
-    if not argv:
-        return "python"
-    program = Path(argv[0])
-    if program.name in ("-c", "-", ""):
-        return "python"
-    words = [program.parent.name if program.name == "__main__.py" else program.name]
-    for word in argv[1:]:
-        if word.startswith("-") or len(words) == 3:
-            break
-        words.append(Path(word).name if os.sep in word else word)
-    return " ".join(w for w in words if w) or "python"
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True  # another user's process
-    except OSError:
-        return False
-    return True
-
-
-def _process_start(pid: int) -> str | None:
-    """When a process started (Linux /proc), as local time, or None."""
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-        boot = next(
-            float(line.split()[1])
-            for line in Path("/proc/stat").read_text().splitlines()
-            if line.startswith("btime ")
-        )
-        start = boot + int(fields[19]) / os.sysconf("SC_CLK_TCK")
-    except (OSError, ValueError, IndexError, StopIteration):
-        return None
-    return time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(start))
-
-
-def _flock_holder(port: str) -> int | None:
-    """The pid holding an flock on the device (Linux ``/proc/locks``), or None."""
-    try:
-        st = os.stat(port)
-        lines = Path("/proc/locks").read_text().splitlines()
-    except (OSError, ValueError):
-        return None
-    where = f"{os.major(st.st_dev):02x}:{os.minor(st.st_dev):02x}:{st.st_ino}"
-    for line in lines:
-        fields = line.split()
-        # "1: FLOCK ADVISORY WRITE 1234 00:19:5 0 EOF"; waiters carry a "->" and hold nothing.
-        if len(fields) >= 6 and fields[1] == "FLOCK" and fields[5] == where:
-            try:
-                pid = int(fields[4])
-            except ValueError:
-                continue
-            if pid > 0:
-                return pid
-    return None
-
-
-def find_holder(port: str) -> tuple[int | None, str]:
-    """Who holds a local port: ``(pid, "command, since time")``, ``(None, "")`` if unknown.
-
-    The record a kinframe session leaves (pid, command, when it took the port) is believed
-    while its process lives; otherwise the flock's holder from ``/proc/locks`` (Linux), with its
-    command line and start time.
-    """
-    device = _device_number(port)
-    if device is None:
-        return None, ""
-    try:
-        record = json.loads(_record_path(device).read_text(encoding="utf-8"))
-        recorded = int(record["pid"])
-        if _alive(recorded):
-            return recorded, f"{record['command']}, since {record['since']}"
-    except (OSError, ValueError, KeyError, TypeError):
-        pass
-    pid = _flock_holder(port)
-    if pid is None:
-        return None, ""
-    try:
-        argv = Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace").split("\0")
-    except OSError:
-        argv = []
-    # "python /path/kinframe rhino …": describe the script, not the interpreter.
-    if len(argv) > 1 and Path(argv[0]).name.startswith("python") and not argv[1].startswith("-"):
-        argv = argv[1:]
-    started = _process_start(pid)
-    what = _describe_command([a for a in argv if a])
-    return pid, what + (f", since {started}" if started else "")
-
-
-def _is_pseudo_terminal(port: str) -> bool:
-    """True for a Unix98 pty slave (Linux majors 136–143), e.g. the emulator's /dev/pts/N."""
-    try:
-        st = os.stat(port)
-    except (OSError, ValueError):
-        return False
-    return stat.S_ISCHR(st.st_mode) and 136 <= os.major(st.st_rdev) <= 143
-
-
 class RhinoLink:
     """One serial connection to a Mark III controller.
 
@@ -265,8 +123,7 @@ class RhinoLink:
         self.disturbances: list[str] = []
         # Late or reset bytes are expected after a timeout or our own Q, until a clean reply.
         self._expect_stray = True
-        self._exclusive = False
-        self._record: Path | None = None
+        self._hold = PortHold(self.port)
 
     # -- lifetime -------------------------------------------------------------------------------
     def open(self) -> RhinoLink:
@@ -282,20 +139,20 @@ class RhinoLink:
         try:
             self._serial = self._open(serial, framing)
         except _open_errors(serial) as exc:
-            if getattr(exc, "errno", None) in _IN_USE:
+            if getattr(exc, "errno", None) in IN_USE:
                 raise self._in_use() from None
-            if not _is_pseudo_terminal(self.port):
+            if not is_pseudo_terminal(self.port):
                 raise self._cannot_open(exc) from None
             # A pseudo-terminal (the emulator) has no line framing; some kernels refuse 7E2
             # on it once the other settings are in place. 8N1 carries the same ASCII bytes.
             try:
                 self._serial = self._open(serial, {"bytesize": 8, "parity": "N", "stopbits": 1})
             except _open_errors(serial) as again:
-                if getattr(again, "errno", None) in _IN_USE:
+                if getattr(again, "errno", None) in IN_USE:
                     raise self._in_use() from None
                 raise self._cannot_open(again) from None
             self.journal.record("event", what="pty framing", framing="8N1", problem=str(exc))
-        self._hold()
+        self._hold.take(self._serial)
         return self
 
     def _open(self, serial, framing: dict):
@@ -313,55 +170,6 @@ class RhinoLink:
         pid, holder = find_holder(self.port)
         return PortInUseError(self.port, pid, holder)
 
-    def _hold(self) -> None:
-        """Make a local device exclusive (TIOCEXCL) and leave the holder's record."""
-        device = _device_number(self.port)
-        if device is None:
-            return
-        try:
-            import fcntl
-            import termios
-
-            fcntl.ioctl(self._serial.fileno(), termios.TIOCEXCL)
-            self._exclusive = True
-        except (ImportError, AttributeError, OSError, ValueError):
-            pass  # not a terminal, or no TIOCEXCL here: the flock still keeps sessions apart
-        path = _record_path(device)
-        record = {
-            "pid": os.getpid(),
-            "command": _describe_command(sys.argv),
-            "since": time.strftime("%Y-%m-%d %H:%M:%S"),
-            "port": self.port,
-        }
-        try:
-            path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
-            tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
-            tmp.write_text(json.dumps(record), encoding="utf-8")
-            os.replace(tmp, path)
-            self._record = path
-        except OSError:
-            self._record = None  # the record only names the holder; the lock is what counts
-
-    def _release(self) -> None:
-        """Undo :meth:`_hold`. The exclusive flag is cleared by hand: on a pty the emulator
-        keeps the device open, so no last close clears it for the next session."""
-        if self._exclusive:
-            try:
-                import fcntl
-                import termios
-
-                fcntl.ioctl(self._serial.fileno(), termios.TIOCNXCL)
-            except (OSError, ValueError, AttributeError):
-                pass
-            self._exclusive = False
-        if self._record is not None:
-            try:
-                if json.loads(self._record.read_text(encoding="utf-8")).get("pid") == os.getpid():
-                    self._record.unlink()
-            except (OSError, ValueError):
-                pass
-            self._record = None
-
     def _cannot_open(self, exc: BaseException) -> RhinoLinkError:
         return RhinoLinkError(
             self.port,
@@ -372,7 +180,7 @@ class RhinoLink:
     def close(self) -> None:
         """Close the port (idempotent; errors while closing are ignored: the port is gone)."""
         if self._serial is not None:
-            self._release()
+            self._hold.release(self._serial)
             try:
                 self._serial.close()
             except Exception:
