@@ -384,3 +384,12 @@ _kernels = native if native is not None else TWINS
 BranchSelector = _kernels.BranchSelector
 finite_vector = _kernels.finite_vector
 pose_error = _kernels.pose_error
+
+
+def status() -> str:
+    """Which path runs the kernels, for ``kinframe --version`` and bug reports."""
+    if NATIVE:
+        return "compiled accelerator in use"
+    if _forced_pure():
+        return "NumPy path: KINFRAME_PURE_PYTHON is set"
+    return "NumPy path: the compiled accelerator is not built"

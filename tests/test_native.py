@@ -445,3 +445,26 @@ def test_kinframe_imports_and_solves_without_the_compiled_module(tmp_path):
     done = run_python(code, tmp_path, KINFRAME_PURE_PYTHON="")
     assert done.returncode == 0, done.stderr[-3000:]
     assert done.stdout.split() == ["False", "True"]
+
+
+def test_kinframe_version_says_which_path_runs_the_kernels(tmp_path):
+    pure = subprocess.run(
+        [sys.executable, "-m", "kinframe", "--version"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**os.environ, "KINFRAME_PURE_PYTHON": "1"},
+        cwd=tmp_path,
+    )
+    assert pure.returncode == 0, pure.stderr
+    assert pure.stdout.strip().endswith("(NumPy path: KINFRAME_PURE_PYTHON is set)")
+    plain = subprocess.run(
+        [sys.executable, "-m", "kinframe", "--version"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={k: v for k, v in os.environ.items() if k != "KINFRAME_PURE_PYTHON"},
+        cwd=tmp_path,
+    )
+    expected = "compiled accelerator in use" if _accel.compiled() else "is not built"
+    assert expected in plain.stdout, plain.stdout

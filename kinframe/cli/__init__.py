@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterator, Sequence
 from importlib.metadata import entry_points
 from typing import NoReturn
 
-from kinframe import __version__
+from kinframe import __version__, _accel
 from kinframe.cli.format import parse_number
 from kinframe.exceptions import KinframeError, UnreachableTargetError
 
@@ -32,7 +32,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="kinframe",
         description="Model-driven robot kinematics on Pinocchio.",
     )
-    parser.add_argument("--version", action="version", version=f"kinframe {__version__}")
+    parser.add_argument(
+        "--version", action="version", version=f"kinframe {__version__} ({_accel.status()})"
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     builtin = (
