@@ -8,9 +8,10 @@ configurations within the joint limits (so every goal is reachable), and every s
 from the same seeded random guess within the limits.
 
 * kinframe: :func:`kinframe.ik.numeric.solve_numeric` with its defaults (tolerances 1e-9 m and
-  1e-9 rad, joint limits enforced, up to 20 restarts, no time budget so the run is
-  reproducible). "kinframe dls, warm start" starts instead next to the goal's configuration
-  (each joint moved by up to 0.05 rad, as when tracking a path).
+  1e-9 rad, joint limits enforced, up to 20 restarts, no time budget: the defaults are
+  deterministic, so the run is reproducible), the seed of goal i being i. "kinframe dls, warm
+  start" starts instead next to the goal's configuration (each joint moved by up to 0.05 rad,
+  as when tracking a path).
 * baseline: the classic loop of Pinocchio's ``examples/inverse-kinematics.py`` on the frame
   (at most 1000 iterations, step DT = 0.1, damping 1e-12; no joint limits, no restarts), with
   ε tightened to 1e-6 on ‖log6‖ and the converged angles moved by 2π into the limits, as in
@@ -106,12 +107,12 @@ class Row:
 def kinframe_row(label, robot, frame, goals, guesses, **options):
     targets = [Target.from_transform(T) for T in goals]
     for i in range(WARM_UP):
-        solve_numeric(robot, targets[i], frame, q0=guesses[i], seed=i, time_budget=None, **options)
+        solve_numeric(robot, targets[i], frame, q0=guesses[i], seed=i, **options)
     row = Row(label)
     clock = time.perf_counter
     for i, (T_goal, target, q0) in enumerate(zip(goals, targets, guesses, strict=True)):
         start = clock()
-        result = solve_numeric(robot, target, frame, q0=q0, seed=i, time_budget=None, **options)
+        result = solve_numeric(robot, target, frame, q0=q0, seed=i, **options)
         seconds = clock() - start
         q = result.q if result.success else None
         row.record(
@@ -122,7 +123,7 @@ def kinframe_row(label, robot, frame, goals, guesses, **options):
             result.success,
             seconds,
             result.iterations,
-            result.details.get("restarts", 0),
+            result.restarts,
         )
     return row
 
@@ -197,9 +198,7 @@ def families(robot, frame, goals, guesses, n):
         ),
         (
             "solve_numeric n_solutions=4",
-            lambda target, q0: solve_numeric(
-                robot, target, frame, q0=q0, n_solutions=4, seed=0, time_budget=None
-            ),
+            lambda target, q0: solve_numeric(robot, target, frame, q0=q0, n_solutions=4),
         ),
     ):
         times, members, worst = [], [], 0.0

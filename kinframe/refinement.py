@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -106,6 +107,23 @@ class _Ascent:
     iterations: int
 
 
+class _Box(NamedTuple):
+    """The bounds of an ascent's chain joints (±inf when the limits are ignored)."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+
+
+class _Move(NamedTuple):
+    """A trial move along the projected gradient ``d``: its length ``t``, and the nearest
+    bound along ``d``, joint ``j`` (chain index) at length ``room``."""
+
+    d: np.ndarray
+    t: float
+    room: float
+    j: int
+
+
 @dataclass(frozen=True)
 class SelfMotionProblem:
     """max p(θ) s.t. the frame at ``goal`` (planar rows), lower ≤ θ ≤ upper (chain joints)."""
@@ -124,14 +142,14 @@ class SelfMotionProblem:
     def of(cls, robot: Robot, frame: str, goal: np.ndarray, tol: float) -> SelfMotionProblem:
         kin = planar_kinematics(robot, frame)
         q_index = np.asarray(kin.q_indices, dtype=int)
-        v_of_q = {j.idx_q: j.idx_v for j in list(robot.model.joints)[1:]}
+        v_of_q = {j.idx_q: j.idx_v for j in robot.joint_space.joints}
         return cls(
             robot=robot,
             frame=kin.frame,
             goal=goal,
             q_index=q_index,
             v_index=np.array([v_of_q[int(i)] for i in q_index], dtype=int),
-            revolute=np.array(kin.kinds) == "R",
+            revolute=robot.joint_space.angle_q[q_index],
             lower=robot.lower[q_index],
             upper=robot.upper[q_index],
             tol=float(tol),
@@ -176,8 +194,8 @@ class SelfMotionProblem:
         ``None`` if no such turn puts every chain joint within them."""
         x = q[self.q_index]
         lo, hi = self.lower, self.upper
-        span = np.isfinite(lo) & (hi - lo < 2.0 * math.pi) & self.revolute
-        x = np.where(span, lo + np.mod(x - lo, 2.0 * math.pi), x)
+        span = np.isfinite(lo) & (hi - lo < math.tau) & self.revolute
+        x = np.where(span, lo + np.mod(x - lo, math.tau), x)
         if np.any(x < lo - 1e-12) or np.any(x > hi + 1e-12):
             return None
         out = q.copy()
@@ -220,10 +238,8 @@ class SelfMotionProblem:
         # The best sample of each arc within the limits (a closed curve's arcs wrap around).
         ok = np.array([q is not None for q in inside])
         arcs = _runs(ok, closed)
-        bounded = sorted(
-            (inside[max(arc, key=lambda i: p[i])] for arc in arcs),
-            key=lambda q: -self.p(q),
-        )
+        best_of_arcs = [inside[max(arc, key=lambda i: p[i])] for arc in arcs]
+        bounded = sorted((q for q in best_of_arcs if q is not None), key=lambda q: -self.p(q))
         return free, bounded
 
     def numeric_start(self, q_cell: np.ndarray) -> np.ndarray | None:
@@ -241,7 +257,6 @@ class SelfMotionProblem:
             tol_position=0.1 * self.tol,
             restarts=10,
             seed=0,
-            time_budget=None,
         )
         if not result.success:
             return None
@@ -275,12 +290,16 @@ class SelfMotionProblem:
     def ascend(self, q: np.ndarray, max_iterations: int, bounded: bool = True) -> _Ascent:
         """Active-set projected-gradient ascent of p along the self-motion (see ``refine``)."""
         k = self.q_index.size
-        lo = self.lower if bounded else np.full(k, -np.inf)
-        hi = self.upper if bounded else np.full(k, np.inf)
+        box = (
+            _Box(self.lower, self.upper)
+            if bounded
+            else _Box(np.full(k, -np.inf), np.full(k, np.inf))
+        )
+        lo, hi = box
         q = np.array(q, dtype=float)
         held = np.zeros(k, dtype=bool)
         p = self.p(q)
-        t = None
+        t = math.inf
         prev = None
         it = 0
         for it in range(1, max_iterations + 1):
@@ -307,10 +326,11 @@ class SelfMotionProblem:
                 s, y = x - prev[0], d - prev[1]
                 sy = float(s @ y)
                 t = float(s @ s) / -sy if sy < 0 else 2.0 * t
-            t = min(t if t is not None else np.inf, _MAX_STEP / dnorm)
+            t = min(t, _MAX_STEP / dnorm)
             prev = (x.copy(), d.copy())
             while True:
-                q_try, held_try, p_try = self._try_step(q, d, t, room[j], j, held, lo, hi)
+                move = _Move(d, t, float(room[j]), j)
+                q_try, held_try, p_try = self._try_step(q, move, held, box)
                 if p_try >= p - 1e-15 * abs(p):
                     break
                 t = 0.5 * min(t, room[j])
@@ -319,8 +339,13 @@ class SelfMotionProblem:
             q, held, p = q_try, held_try, p_try
         return self._finish(q, bounded, it)
 
-    def _try_step(self, q, d, t, room, j, held, lo, hi):
-        """q + t d on the face (stopping on joint j's bound at ``room``), back on the point."""
+    def _try_step(
+        self, q: np.ndarray, move: _Move, held: np.ndarray, box: _Box
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """q + t d on the face (stopping on joint j's bound at ``room``), back on the point:
+        the point, the joints held and p there (−inf when the move is refused)."""
+        d, t, room, j = move
+        lo, hi = box
         qi = self.q_index
         q_pred = q.copy()
         held = held.copy()
@@ -389,7 +414,7 @@ def _wrap_angles(q: np.ndarray, problem: SelfMotionProblem) -> np.ndarray:
     """Revolute chain angles into [−π, π) (the same pose)."""
     out = np.array(q, dtype=float)
     qi = problem.q_index[problem.revolute]
-    out[qi] = (out[qi] + math.pi) % (2.0 * math.pi) - math.pi
+    out[qi] = (out[qi] + math.pi) % math.tau - math.pi
     return out
 
 
