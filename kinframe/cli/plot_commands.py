@@ -322,14 +322,15 @@ def cmd_offline_query(args: argparse.Namespace) -> int:
     if args.json:
         print_json(out)
     else:
-        _print_query(model, x, y, q, out, result)
+        _print_query(model, (x, y), q, out, result)
     if result is not None and not result.success:
         print(f"kinframe: refinement failed: {result.reason}", file=sys.stderr)
         return EXIT_UNREACHABLE if not result.reachable else EXIT_ERROR
     return 0
 
 
-def _print_query(model, x: float, y: float, q: np.ndarray, out: dict, result) -> None:
+def _print_query(model, point: tuple[float, float], q: np.ndarray, out: dict, result) -> None:
+    x, y = point
     names = ", ".join(model.joint_names)
     print(
         f"{model.robot} {model.frame} at ({x:g}, {y:g}) m: q = {fmt_vector(q)}  ({names}), "

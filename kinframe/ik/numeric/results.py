@@ -44,8 +44,6 @@ def search_result(
     if goal.pose:
         what += f", orientation error {orientation_error:.3g} rad"
     budget = "time budget" if end.stop is StopCause.TIME_BUDGET else f"{end.restarts} restarts"
-    # TRANSITIONAL (issue 13): callers read result.best; kept until kinframe.ik.family does.
-    details["best_configuration"] = end.best.tolist()
     return IKResult(
         [],
         reason=IKReason.NOT_CONVERGED,
