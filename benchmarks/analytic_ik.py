@@ -31,6 +31,7 @@ import sys
 import time
 
 import numpy as np
+from _timing import best_seconds
 
 import kinframe
 from kinframe.ik import Target
@@ -99,11 +100,7 @@ def batch_row(n, seed):
     start = time.perf_counter()
     _, valid = planar_2r_ik_batch(xy, 1.0, 1.0)
     first = time.perf_counter() - start
-    best = math.inf
-    for _ in range(5):
-        start = time.perf_counter()
-        planar_2r_ik_batch(xy, 1.0, 1.0)
-        best = min(best, time.perf_counter() - start)
+    best = best_seconds(lambda: planar_2r_ik_batch(xy, 1.0, 1.0), 5)
     return first, best, int(valid[:, 0].sum())
 
 

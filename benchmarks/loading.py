@@ -13,26 +13,16 @@ collision geometry eagerly). Then the cold start of ``kinframe fk planar_2r`` in
 from __future__ import annotations
 
 import argparse
-import statistics
 import subprocess
 import sys
-import time
 import warnings
 from pathlib import Path
 
 import pinocchio as pin
+from _timing import median_seconds
 
 from kinframe import load_robot
 from kinframe.registry import example_robot_data_urdf
-
-
-def _median(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
 
 
 def main() -> None:
@@ -50,12 +40,14 @@ def main() -> None:
     print("|---|---|---|---|---|---|")
     for name in args.robots.split(","):
         path = str(example_robot_data_urdf(name))
-        by_name = _median(lambda n=name: load_robot(n), args.repeats)
-        by_path = _median(lambda p=path: load_robot(p), args.repeats)
-        bare = _median(lambda p=path: pin.buildModelFromUrdf(p, mimic=True), args.repeats)
+        by_name = median_seconds(lambda n=name: load_robot(n), args.repeats)
+        by_path = median_seconds(lambda p=path: load_robot(p), args.repeats)
+        bare = median_seconds(lambda p=path: pin.buildModelFromUrdf(p, mimic=True), args.repeats)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            erd = _median(lambda n=name: example_robot_data.load(n), max(1, args.repeats // 3))
+            erd = median_seconds(
+                lambda n=name: example_robot_data.load(n), max(1, args.repeats // 3)
+            )
         print(
             f"| {name} | {by_name * 1e3:.1f} | {by_path * 1e3:.1f} | {by_name / by_path:.2f}× | "
             f"{bare * 1e3:.1f} | {erd * 1e3:.0f} |"
@@ -68,8 +60,10 @@ def main() -> None:
         else [sys.executable, "-m", "kinframe", "fk", "planar_2r"]
     )
     subprocess.run(command, check=True, capture_output=True)  # warm the OS file cache
-    cold = _median(lambda: subprocess.run(command, check=True, capture_output=True), args.repeats)
-    bare_python = _median(
+    cold = median_seconds(
+        lambda: subprocess.run(command, check=True, capture_output=True), args.repeats
+    )
+    bare_python = median_seconds(
         lambda: subprocess.run([sys.executable, "-c", "pass"], check=True), args.repeats
     )
     print(

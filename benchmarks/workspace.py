@@ -18,23 +18,14 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import time
 import timeit
 
 import numpy as np
+from _timing import best_seconds
 
 import kinframe
 from kinframe.offline import build_manipulability_model
 from kinframe.workspace import planar_workspace, reachable_points
-
-
-def best_seconds(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main() -> None:

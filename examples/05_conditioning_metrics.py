@@ -12,11 +12,8 @@ Chapter sections 3.6.1 and 3.6.3 (Eq. 3.22), Figure 3.11, homework 2(c).
 Run: python examples/05_conditioning_metrics.py [--out DIR]
 """
 
-import argparse
-import tempfile
-from pathlib import Path
-
 import numpy as np
+from _common import output_folder
 
 import kinframe
 from kinframe.exceptions import MissingExtraError
@@ -24,11 +21,7 @@ from kinframe.metrics import conditioning, jjt_eigen
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=None, help="folder for the PNG (a temp dir)")
-    args = parser.parse_args(argv)
-    out = args.out or Path(tempfile.mkdtemp(prefix="kinframe_examples_"))
-    np.set_printoptions(precision=4, suppress=True)
+    out = output_folder(__doc__, argv, "the PNG")
 
     # -- Homework 2(c) ------------------------------------------------------------------------
     arm = kinframe.load_robot("planar_2r")

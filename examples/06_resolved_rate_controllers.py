@@ -24,11 +24,8 @@ joint speed, tracking error and manipulability over time is written to ``--out``
 Run: python examples/06_resolved_rate_controllers.py [--out DIR]
 """
 
-import argparse
-import tempfile
-from pathlib import Path
-
 import numpy as np
+from _common import new_figure, output_folder, save_figure
 
 import kinframe
 from kinframe.controllers import (
@@ -60,12 +57,7 @@ def circle(t: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=None, help="folder for the PNG (a temp dir)")
-    args = parser.parse_args(argv)
-    out = args.out or Path(tempfile.mkdtemp(prefix="kinframe_examples_"))
-    out.mkdir(parents=True, exist_ok=True)
-    np.set_printoptions(precision=4, suppress=True)
+    out = output_folder(__doc__, argv, "the PNG")
 
     # -- 2R: through the boundary singularity ----------------------------------------------------
     arm = kinframe.load_robot("planar_2r")
@@ -119,12 +111,9 @@ def main(argv: list[str] | None = None) -> None:
         )
 
     # -- The plot ---------------------------------------------------------------------------------
-    try:
-        from matplotlib.figure import Figure
-    except ImportError:
-        print("\nplot skipped: matplotlib is not installed (pip install 'kinframe[plot]')")
+    fig = new_figure(8, 9)
+    if fig is None:
         return
-    fig = Figure(figsize=(8, 9), layout="constrained")
     speed_ax, error_ax, p_ax = fig.subplots(3, 1)
     for name, run in runs.items():
         speed_ax.semilogy(run.t, run.metrics["joint_speed"], label=name)
@@ -141,9 +130,7 @@ def main(argv: list[str] | None = None) -> None:
         ax.legend(fontsize=8)
     speed_ax.set_title("2R through the boundary singularity (sections 3.6.2, 3.7.1, 3.7.2)")
     p_ax.set_title("3R null-space manipulability ascent (Eqs. 3.23-3.24)")
-    path = out / "resolved_rate_controllers.png"
-    fig.savefig(path, dpi=110)
-    print(f"\nplot written to {path}")
+    save_figure(fig, out / "resolved_rate_controllers.png")
 
 
 if __name__ == "__main__":

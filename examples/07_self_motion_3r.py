@@ -16,11 +16,8 @@ move the arm without moving the endpoint.
 Run: python examples/07_self_motion_3r.py [--out DIR]
 """
 
-import argparse
-import tempfile
-from pathlib import Path
-
 import numpy as np
+from _common import output_folder
 
 import kinframe
 from kinframe.exceptions import MissingExtraError
@@ -34,11 +31,7 @@ from kinframe.redundancy import (
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=None, help="folder for the PNGs (a temp dir)")
-    args = parser.parse_args(argv)
-    out = args.out or Path(tempfile.mkdtemp(prefix="kinframe_examples_"))
-    np.set_printoptions(precision=4, suppress=True)
+    out = output_folder(__doc__, argv, "the PNGs")
 
     arm = kinframe.load_robot("planar_3r")
     lengths = (1.0, 0.8, 0.6)  # l1, l2, l3 of urdf/planar_3r.urdf [m]

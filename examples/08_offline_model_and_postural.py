@@ -18,11 +18,8 @@ A PNG of the field with the postural trajectory is written to ``--out``.
 Run: python examples/08_offline_model_and_postural.py [--out DIR]
 """
 
-import argparse
-import tempfile
-from pathlib import Path
-
 import numpy as np
+from _common import new_figure, output_folder, save_figure
 
 import kinframe
 from kinframe.metrics import manipulability
@@ -33,14 +30,7 @@ SAMPLES = 300_000  # sampled finger configurations (the figures of kinframe plot
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument(
-        "--out", type=Path, default=None, help="folder for the outputs (a temp dir)"
-    )
-    args = parser.parse_args(argv)
-    out = args.out or Path(tempfile.mkdtemp(prefix="kinframe_examples_"))
-    out.mkdir(parents=True, exist_ok=True)
-    np.set_printoptions(precision=4, suppress=True)
+    out = output_folder(__doc__, argv, "the outputs")
     finger = kinframe.load_robot("utah_mit_finger")
 
     # -- Figure 3.1: the chapter's model (joint limits ignored) -----------------------------------
@@ -104,12 +94,9 @@ def main(argv: list[str] | None = None) -> None:
     )
 
     # -- The plot -----------------------------------------------------------------------------
-    try:
-        from matplotlib.figure import Figure
-    except ImportError:
-        print("plot skipped: matplotlib is not installed (pip install 'kinframe[plot]')")
+    fig = new_figure(6.5, 5.5)
+    if fig is None:
         return
-    fig = Figure(figsize=(6.5, 5.5), layout="constrained")
     ax = fig.subplots()
     image = ax.imshow(
         field.manipulability.T * 1e3, origin="lower", extent=field.extent(), cmap="magma"
@@ -122,9 +109,7 @@ def main(argv: list[str] | None = None) -> None:
     ax.set_ylabel("y [m]")
     ax.legend(loc="lower left", fontsize=8)
     ax.set_title("Figures 3.1 and 3.12: Utah/MIT finger manipulability")
-    png = out / "finger_manipulability.png"
-    fig.savefig(png, dpi=110)
-    print(f"plot written to {png}")
+    save_figure(fig, out / "finger_manipulability.png")
 
 
 if __name__ == "__main__":

@@ -128,19 +128,15 @@ class JointCalibration:
     def to_dict(self) -> dict[str, Any]:
         """The entry as written in a calibration file."""
         if self.prismatic:
-            return {
-                "motor": self.motor,
-                "counts_per_mm": self.counts_per_mm,
-                "sign": self.sign,
-                "offset_m": self.offset,
-                "range_m": [self.lower, self.upper],
-            }
+            unit, scale_key, scale = "m", "counts_per_mm", self.counts_per_mm
+        else:
+            unit, scale_key, scale = "rad", "counts_per_degree", self.counts_per_degree
         return {
             "motor": self.motor,
-            "counts_per_degree": self.counts_per_degree,
+            scale_key: scale,
             "sign": self.sign,
-            "offset_rad": self.offset,
-            "range_rad": [self.lower, self.upper],
+            f"offset_{unit}": self.offset,
+            f"range_{unit}": [self.lower, self.upper],
         }
 
 

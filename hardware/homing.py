@@ -30,7 +30,7 @@ stalling both ways, raises :class:`~kinframe_hardware.exceptions.HomingError`; t
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from types import MappingProxyType
 
 from .calibration import Calibration, JointCalibration
@@ -176,22 +176,15 @@ def home_arm(
 
 
 def _record(journal: Journal, result: AxisHoming) -> AxisHoming:
-    journal.record(
-        "home",
-        motor=result.motor,
-        joint=result.joint,
-        low=result.low,
-        high=result.high,
-        zero=result.zero,
-        reversed=result.reversed,
-    )
+    journal.record("home", **asdict(result))
     return result
 
 
+@dataclass(frozen=True)
 class _Axis:
     """One motor being homed: its moves and switch readings, and the errors that name it.
 
-    Args:
+    Attributes:
         controller: the driver.
         motor: the motor letter.
         joint: its joint's name (for messages).
@@ -199,19 +192,11 @@ class _Axis:
         before: how many disturbances the controller had seen when homing began.
     """
 
-    def __init__(
-        self,
-        controller: MarkIIIController,
-        motor: str,
-        joint: str,
-        settings: HomingSettings,
-        before: int,
-    ) -> None:
-        self.controller = controller
-        self.motor = motor
-        self.joint = joint
-        self.settings = settings
-        self.before = before
+    controller: MarkIIIController
+    motor: str
+    joint: str
+    settings: HomingSettings
+    before: int
 
     @property
     def position(self) -> int:

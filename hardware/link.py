@@ -224,7 +224,7 @@ class RhinoLink:
             if attempt and self.settings.resync:
                 self._write(CR, record=False)
             # A late reply to an earlier, timed-out query must not be read as this one's.
-            stray = self._discard_input()
+            stray = self._drain()
             if stray:
                 self._stray(stray, text, expected=self._expect_stray or timed_out)
             self._write(command)
@@ -274,7 +274,7 @@ class RhinoLink:
         self._write(RESET)
         if self.settings.reset_settle:
             time.sleep(self.settings.reset_settle)
-        flushed = self._drain()
+        flushed = self._drain("link lost after reset", command="Q")
         self.journal.record("flush", hex=flushed.hex())
         # The reset's reply may straggle in after the settle time.
         self._expect_stray = True
@@ -342,19 +342,6 @@ class RhinoLink:
                 self.port, f"link lost while reading ({exc})", command=text
             ) from None
 
-    def _discard_input(self) -> bytes:
-        """Empty the input buffer; returns what was in it."""
-        import serial
-
-        port = self._port()
-        try:
-            waiting = port.in_waiting
-            data = port.read(waiting) if waiting else b""
-            port.reset_input_buffer()
-        except _port_errors(serial) as exc:
-            raise RhinoLinkError(self.port, f"link lost ({exc})") from None
-        return data
-
     def _late_bytes(self) -> bool:
         """Wait one reply timeout for stray bytes (after a timed-out attempt); True if any
         arrived. A shorter wait let a reply that came later still be read as the answer to
@@ -367,8 +354,10 @@ class RhinoLink:
         except _port_errors(serial) as exc:
             raise RhinoLinkError(self.port, f"link lost ({exc})") from None
 
-    def _drain(self) -> bytes:
-        """Everything waiting in the input buffer, without blocking."""
+    def _drain(self, lost: str = "link lost", command: str | None = None) -> bytes:
+        """Everything waiting in the input buffer, without blocking (the buffer is emptied).
+
+        A port error raises a :class:`RhinoLinkError` saying ``lost`` (about ``command``)."""
         import serial
 
         port = self._port()
@@ -377,7 +366,7 @@ class RhinoLink:
             data = port.read(waiting) if waiting else b""
             port.reset_input_buffer()
         except _port_errors(serial) as exc:
-            raise RhinoLinkError(self.port, f"link lost after reset ({exc})", command="Q") from None
+            raise RhinoLinkError(self.port, f"{lost} ({exc})", command=command) from None
         return data
 
     def _check_echo(self, command: bytes) -> None:

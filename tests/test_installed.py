@@ -42,13 +42,21 @@ class Install:
         return str(self.venv / BIN / "kinframe")
 
     def python(self, code: str, cwd: Path) -> subprocess.CompletedProcess:
+        return self._run([str(self.venv / BIN / "python"), "-c", code], cwd)
+
+    def run_kinframe(self, *argv: str, cwd: Path, timeout: float = 120) -> str:
+        """The output of the installed ``kinframe *argv`` run in ``cwd``, which must succeed
+        without a traceback."""
+        result = self._run([self.kinframe, *argv], cwd, timeout)
+        assert result.returncode == 0, result.stderr
+        assert "Traceback" not in result.stderr
+        return result.stdout
+
+    def _run(
+        self, command: list[str], cwd: Path, timeout: float = 120
+    ) -> subprocess.CompletedProcess:
         return subprocess.run(
-            [str(self.venv / BIN / "python"), "-c", code],
-            cwd=cwd,
-            env=self.env,
-            capture_output=True,
-            text=True,
-            timeout=120,
+            command, cwd=cwd, env=self.env, capture_output=True, text=True, timeout=timeout
         )
 
 
@@ -176,17 +184,10 @@ def test_view_serves_its_scene_after_a_plain_install(installed, tmp_path, where)
 
 @pytest.mark.parametrize("where", ["the checkout", "another folder"])
 def test_rhino_status_on_the_emulator_after_a_plain_install(installed, tmp_path, where):
-    result = subprocess.run(
-        [installed.kinframe, "rhino", "status", "--emulate"],
-        cwd=_folders(installed, tmp_path)[where],
-        env=installed.env,
-        capture_output=True,
-        text=True,
-        timeout=120,
+    out = installed.run_kinframe(
+        "rhino", "status", "--emulate", cwd=_folders(installed, tmp_path)[where]
     )
-    assert result.returncode == 0, result.stderr
-    assert "Traceback" not in result.stderr
-    assert "counts: F=0 E=0 D=0 C=0 B=0 A=0  (NOT homed: from power-up)" in result.stdout
+    assert "counts: F=0 E=0 D=0 C=0 B=0 A=0  (NOT homed: from power-up)" in out
 
 
 def test_a_plain_install_has_no_top_level_hardware_package(installed, tmp_path):
@@ -197,33 +198,19 @@ def test_a_plain_install_has_no_top_level_hardware_package(installed, tmp_path):
 
 def test_the_quick_start_command_after_a_plain_install(installed):
     # README: `pip install . && kinframe ik planar_2r --target 1.2 0.8 --all`, from the checkout.
-    result = subprocess.run(
-        [installed.kinframe, "ik", "planar_2r", "--target", "1.2", "0.8", "--all"],
-        cwd=installed.checkout,
-        env=installed.env,
-        capture_output=True,
-        text=True,
-        timeout=120,
+    installed.run_kinframe(
+        "ik", "planar_2r", "--target", "1.2", "0.8", "--all", cwd=installed.checkout
     )
-    assert result.returncode == 0, result.stderr
-    assert "Traceback" not in result.stderr
 
 
 def test_worker_processes_after_a_plain_install(installed):
     # multiprocessing's "spawn" workers start with the current folder on sys.path too, until
     # they take the parent's sys.path: from the checkout they must still find the install.
     build = ["offline", "build", "utah_mit_finger", "--out", "finger.npz", "--no-progress"]
-    result = subprocess.run(
-        [installed.kinframe, *build, "--workers", "2", "--samples", "20000"],
-        cwd=installed.checkout,
-        env=installed.env,
-        capture_output=True,
-        text=True,
-        timeout=300,
+    out = installed.run_kinframe(
+        *build, "--workers", "2", "--samples", "20000", cwd=installed.checkout, timeout=300
     )
-    assert result.returncode == 0, result.stderr
-    assert "Traceback" not in result.stderr
-    assert "20,000 samples" in result.stdout
+    assert "20,000 samples" in out
 
 
 @pytest.mark.parametrize("module", ["kinframe.viz.server", "kinframe_hardware.emulator"])

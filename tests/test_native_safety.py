@@ -87,42 +87,33 @@ def run_child(code: str, tmp_path: Path) -> subprocess.CompletedProcess:
     )
 
 
+def _use_after_failed_init(init_args: str, rows: int) -> str:
+    """A selector whose ``__init__(init_args)`` failed, then asked to select ``rows`` rows."""
+    return f"""
+        s = BranchSelector.__new__(BranchSelector)
+        try:
+            s.__init__({init_args})
+        except ValueError:
+            pass
+        s.select(np.zeros(({rows}, 2)), np.zeros(3))
+        """
+
+
+#: A failed ``__init__`` per defect: its arguments, and the rows selected afterwards.
+FAILED_INITS = {
+    "limited out of range": ("3, [0, 1], None, [5], [0.0], [1.0]", 1),
+    "idx_q out of range": ("3, [0, 10**6]", 4),
+    "lower of the wrong length": ("3, [0, 1], None, [0, 1], [0.0], [1.0, 1.0]", 1),
+}
+
 # Calls that crashed (or wrote past a buffer) before the fix; each must now end the child with
 # the exception named (its traceback's last line, exit code 1), not a signal or a silent pass.
 CRASHES = {
-    "selector used after a failed init (limited out of range)": (
-        """
-        s = BranchSelector.__new__(BranchSelector)
-        try:
-            s.__init__(3, [0, 1], None, [5], [0.0], [1.0])
-        except ValueError:
-            pass
-        s.select(np.zeros((1, 2)), np.zeros(3))
-        """,
+    f"selector used after a failed init ({why})": (
+        _use_after_failed_init(*init),
         "RuntimeError: BranchSelector is not initialised",
-    ),
-    "selector used after a failed init (idx_q out of range)": (
-        """
-        s = BranchSelector.__new__(BranchSelector)
-        try:
-            s.__init__(3, [0, 10**6])
-        except ValueError:
-            pass
-        s.select(np.zeros((4, 2)), np.zeros(3))
-        """,
-        "RuntimeError: BranchSelector is not initialised",
-    ),
-    "selector used after a failed init (lower of the wrong length)": (
-        """
-        s = BranchSelector.__new__(BranchSelector)
-        try:
-            s.__init__(3, [0, 1], None, [0, 1], [0.0], [1.0, 1.0])
-        except ValueError:
-            pass
-        s.select(np.zeros((1, 2)), np.zeros(3))
-        """,
-        "RuntimeError: BranchSelector is not initialised",
-    ),
+    )
+    for why, init in FAILED_INITS.items()
 }
 
 

@@ -65,6 +65,17 @@ def _probability(text: str) -> float:
     return value
 
 
+def _add_motor_values(p: argparse.ArgumentParser, flag: str, help: str, pair: bool = False) -> None:
+    """An option of per-motor counts (:func:`_motor_values`), empty by default."""
+    p.add_argument(
+        flag,
+        type=lambda text: _motor_values(text, flag, pair=pair),
+        default={},
+        metavar="M=LO:HI,..." if pair else "M=N,...",
+        help=help,
+    )
+
+
 def add_emulator_arguments(p: argparse.ArgumentParser) -> None:
     """The emulator's options: files, behaviour and fault flags."""
     p.add_argument("--link", metavar="PATH", help="also symlink the pty to PATH")
@@ -79,27 +90,11 @@ def add_emulator_arguments(p: argparse.ArgumentParser) -> None:
         help="report negative error registers as signed values (default: magnitudes)",
     )
     p.add_argument("--reset-time", type=float, default=0.05, help="duration of a Q reset [s]")
-    p.add_argument(
-        "--start",
-        type=lambda t: _motor_values(t, "--start"),
-        default={},
-        metavar="M=N,...",
-        help="start offsets from the landmark [counts], e.g. B=60,E=-30",
+    _add_motor_values(p, "--start", "start offsets from the landmark [counts], e.g. B=60,E=-30")
+    _add_motor_values(
+        p, "--stops", "end stops relative to the landmark [counts], e.g. B=-600:70", pair=True
     )
-    p.add_argument(
-        "--stops",
-        type=lambda t: _motor_values(t, "--stops", pair=True),
-        default={},
-        metavar="M=LO:HI,...",
-        help="end stops relative to the landmark [counts], e.g. B=-600:70",
-    )
-    p.add_argument(
-        "--band",
-        type=lambda t: _motor_values(t, "--band"),
-        default={},
-        metavar="M=N,...",
-        help="switch band half-widths [counts]",
-    )
+    _add_motor_values(p, "--band", "switch band half-widths [counts]")
     faults = p.add_argument_group("fault injection")
     faults.add_argument(
         "--drop",

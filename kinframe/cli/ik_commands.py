@@ -11,8 +11,8 @@ from types import MappingProxyType
 import numpy as np
 import pinocchio as pin
 
-from kinframe.cli._format import (
-    add_json_flag,
+from kinframe.cli._format import add_json_flag
+from kinframe.cli.format import (
     fmt_matrix,
     fmt_values,
     fmt_vector,
@@ -22,6 +22,7 @@ from kinframe.cli._format import (
 )
 from kinframe.cli.robot_options import (
     add_model_options,
+    add_robot_argument,
     add_robot_arguments,
     base_moved,
     frame_of,
@@ -46,7 +47,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Solve IK for a world-frame target. Closed forms give every solution within "
         "joint limits; numeric solvers the converged one. Exit code 3 when unreachable.",
     )
-    p.add_argument("robot", metavar="ROBOT", help="bundled name, URDF path, or example-robot-data")
+    add_robot_argument(p)
     p.add_argument(
         "--target",
         nargs="+",

@@ -28,6 +28,7 @@ from kinframe.robot import Robot, load_robot
 __all__ = [
     "ValueRow",
     "add_model_options",
+    "add_robot_argument",
     "add_robot_arguments",
     "base_moved",
     "frame_of",
@@ -52,9 +53,7 @@ def add_robot_arguments(
     with_json: bool = True,
 ) -> None:
     """ROBOT, the model options (:func:`add_model_options`), --frame, --q and --json."""
-    p.add_argument(
-        "robot", metavar="ROBOT", help="bundled name, URDF path, or example-robot-data name"
-    )
+    add_robot_argument(p)
     if with_frame:
         p.add_argument("--frame", help="frame name (default: the robot's end-effector frame)")
     if with_q:
@@ -69,6 +68,13 @@ def add_robot_arguments(
     add_model_options(p)
     if with_json:
         add_json_flag(p)
+
+
+def add_robot_argument(p: argparse.ArgumentParser) -> None:
+    """The positional ROBOT: what :func:`robot_from_args` loads."""
+    p.add_argument(
+        "robot", metavar="ROBOT", help="bundled name, URDF path, or example-robot-data name"
+    )
 
 
 def add_model_options(p: argparse.ArgumentParser) -> None:

@@ -19,7 +19,14 @@ from kinframe.ik.inputs import API_NAMES, IKInput, IKInputError
 __all__ = ["REASONS", "IKReason", "IKResult", "StopCause", "Target"]
 
 
-class IKReason(enum.Enum):
+class _Worded(enum.Enum):
+    """An enumeration whose members print as their words."""
+
+    def __str__(self) -> str:
+        return str(self.value)
+
+
+class IKReason(_Worded):
     """Why a solver returned no solution (a program branches on this, a person reads
     :attr:`IKResult.message`)."""
 
@@ -29,15 +36,12 @@ class IKReason(enum.Enum):
     ORIENTATION_UNREACHABLE = "orientation not reachable"
     NOT_CONVERGED = "did not converge"
 
-    def __str__(self) -> str:
-        return self.value
-
 
 #: The text of every :class:`IKReason`, in order.
 REASONS = tuple(r.value for r in IKReason)
 
 
-class StopCause(enum.Enum):
+class StopCause(_Worded):
     """Why an iterative solver stopped (``None`` for closed forms)."""
 
     CONVERGED = "converged"
@@ -46,9 +50,6 @@ class StopCause(enum.Enum):
     STALLED = "stalled"
     RESTARTS = "restarts exhausted"
     OUT_OF_REACH = "out of reach"
-
-    def __str__(self) -> str:
-        return self.value
 
 
 @dataclass(frozen=True)

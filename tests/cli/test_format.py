@@ -1,4 +1,4 @@
-"""The command line's number parser (kinframe.cli._format.parse_number): finite values or one
+"""The command line's number parser (kinframe.cli.format.parse_number): finite values or one
 line of ConfigurationError, whatever the input; on the command line and in `rhino session`."""
 
 from __future__ import annotations
@@ -14,13 +14,14 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from kinframe.cli import EXIT_ERROR
-from kinframe.cli._format import (
+from kinframe.cli.format import (
     MAX_EXPRESSION_DEPTH,
     MAX_EXPRESSION_LENGTH,
     parse_number,
     parse_numbers,
 )
 from kinframe.exceptions import ConfigurationError
+from tests.hardware._emulate import emulate_options
 
 OVERFLOW = "1" + "0" * 399 + "*1"  # 400 digits: an int beyond the float range (was OverflowError)
 RECURSION = "1+" * 5000 + "1"  # was RecursionError
@@ -222,16 +223,7 @@ def test_rhino_session_refuses_bad_numbers_and_goes_on(tmp_path):
     proc = _kinframe(
         "rhino",
         "session",
-        "--emulate",
-        "--emulator-rate",
-        "20000",
-        "--emulator-args=--reset-time 0.01",
-        "--poll-interval",
-        "0",
-        "--stall-time",
-        "0.05",
-        "--read-timeout",
-        "0.3",
+        *emulate_options(),
         "--journal",
         str(tmp_path / "session.jsonl"),
         stdin=script + "\n",

@@ -73,16 +73,27 @@ def resume_journal() -> Callable[..., Path]:
 
 
 @pytest.fixture
-def open_arm(rhino, journal_path: Path) -> Callable[..., RhinoArm]:
-    """Open a fast :class:`RhinoArm` session on an emulator (closed at teardown)."""
-    opened: list[RhinoArm] = []
+def make_arm(rhino, journal_path: Path) -> Callable[..., RhinoArm]:
+    """``make_arm(emu, **kwargs)``: a :class:`RhinoArm` on an emulator, not opened, with the fast
+    link and motion settings, the rhino robot and the test's journal unless given."""
 
-    def open_(emu: EmulatorProcess, **kwargs) -> RhinoArm:
+    def make(emu: EmulatorProcess, **kwargs) -> RhinoArm:
         kwargs.setdefault("link", FAST_LINK)
         kwargs.setdefault("motion", FAST_MOTION)
         kwargs.setdefault("robot", rhino)
         kwargs.setdefault("journal", journal_path)
-        arm = RhinoArm(emu.port, **kwargs).open()
+        return RhinoArm(emu.port, **kwargs)
+
+    return make
+
+
+@pytest.fixture
+def open_arm(make_arm) -> Callable[..., RhinoArm]:
+    """Open a fast :class:`RhinoArm` session on an emulator (closed at teardown)."""
+    opened: list[RhinoArm] = []
+
+    def open_(emu: EmulatorProcess, **kwargs) -> RhinoArm:
+        arm = make_arm(emu, **kwargs).open()
         opened.append(arm)
         return arm
 

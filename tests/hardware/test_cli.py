@@ -16,19 +16,9 @@ import serial
 
 from kinframe.cli import main
 from kinframe_hardware.journal import DEFAULT_JOURNAL, read_journal
+from tests.hardware._emulate import emulate_options
 
-FAST = [
-    "--emulate",
-    "--emulator-rate",
-    "20000",
-    "--emulator-args=--reset-time 0.01",
-    "--poll-interval",
-    "0",
-    "--stall-time",
-    "0.05",
-    "--read-timeout",
-    "0.3",
-]
+FAST = emulate_options()
 
 
 @pytest.fixture(autouse=True)

@@ -25,6 +25,7 @@ import pytest
 
 from kinframe_hardware.arm import RhinoArm
 from kinframe_hardware.controller import MotionSettings
+from kinframe_hardware.emulator.process import EmulatorProcess
 from kinframe_hardware.exceptions import HomingError, PortInUseError, RhinoError
 from kinframe_hardware.journal import read_journal, sent_commands
 from kinframe_hardware.link import LinkSettings, RhinoLink
@@ -62,6 +63,20 @@ def _assert_journal_complete(emu, journal: Path) -> list:
         if record.kind == "error" and record["operation"] != "open":
             assert any(r.kind == "stop" and r["ok"] for r in records[i:])
     return records
+
+
+@pytest.fixture
+def resumed(emulator, resume_journal, tmp_path, make_arm):
+    """``resumed(*faults)``: an emulator at 2,000 steps/s with every axis at home and the fault
+    options ``faults``, its journal, and a patient session that resumes there (not opened)."""
+
+    def make(*faults: str) -> tuple[EmulatorProcess, Path, RhinoArm]:
+        emu = emulator("--rate", "2000", *AT_HOME, *faults)
+        journal = resume_journal(tmp_path / "session.jsonl")
+        arm = make_arm(emu, journal=journal, resume=True, link=PATIENT_LINK, motion=SWEEP_MOTION)
+        return emu, journal, arm
+
+    return make
 
 
 # -- two sessions on one port -------------------------------------------------------------------
@@ -135,17 +150,12 @@ def test_the_port_is_exclusive_while_held_and_free_after(emulator, fast_link):
         assert again.is_open
 
 
-def test_a_reset_by_another_host_makes_the_state_an_estimate(
-    resume_journal, emulator, tmp_path, rhino, true_counts
-):
+def test_a_reset_by_another_host_makes_the_state_an_estimate(resumed, true_counts):
     # Another host on the line sends Q mid-move (40 commands in): every motor stops there, and
     # the controller ignores the session's top-ups while it resets. The session sees the
     # reset's reply, unasked for: the counts are no longer vouched for.
-    emu = emulator("--rate", "2000", *AT_HOME, "--foreign-reset-after", "40")
-    journal = resume_journal(tmp_path / "session.jsonl")
-    with RhinoArm(
-        emu.port, journal=journal, resume=True, robot=rhino, link=PATIENT_LINK, motion=SWEEP_MOTION
-    ) as arm:
+    emu, journal, arm = resumed("--foreign-reset-after", "40")
+    with arm:
         arm.move_joints([1.0, -0.5, 0.5, 0.3, 0.0])
         state = arm.state()
     reset = [e for e in emu.log() if e.get("event") == "foreign_reset"]
@@ -172,17 +182,12 @@ def test_one_garbled_switch_reply_sets_no_wrong_zero(emulator, open_arm, true_co
     assert all(v == 0 for v in true_counts(emu).values())
 
 
-def test_one_low_register_reading_locks_no_true_reading_out(
-    resume_journal, emulator, tmp_path, rhino, true_counts
-):
+def test_one_low_register_reading_locks_no_true_reading_out(resumed, true_counts):
     # One chunk of 76 waist steps; the first register reply reads 1 step outstanding. It used
     # to become the bound, and every true reading after it (tens of steps) was rejected as
     # impossible until the retries ran out: a spurious link error.
-    emu = emulator("--rate", "2000", *AT_HOME, "--garble-at", "query:1=0x21")
-    journal = resume_journal(tmp_path / "session.jsonl")
-    with RhinoArm(
-        emu.port, journal=journal, resume=True, robot=rhino, link=PATIENT_LINK, motion=SWEEP_MOTION
-    ) as arm:
+    emu, journal, arm = resumed("--garble-at", "query:1=0x21")
+    with arm:
         state = arm.move_joints([0.3, 0.0, 0.0, 0.0, 0.0])
     assert any(e.get("fault") == "garbled to 0x21" for e in emu.log())
     assert state.exact and state.counts == true_counts(emu)
@@ -190,17 +195,12 @@ def test_one_low_register_reading_locks_no_true_reading_out(
     _assert_journal_complete(emu, journal)
 
 
-def test_one_low_register_reading_never_overfills_a_register(
-    resume_journal, emulator, tmp_path, rhino, true_counts
-):
+def test_one_low_register_reading_never_overfills_a_register(resumed, true_counts):
     # A long move fed in chunks; the third register reply reads 1 step outstanding. Taken as
     # the truth, it made room for a top-up that left far more than the 95 steps one reply byte
     # can report outstanding (what the controller does then is not documented).
-    emu = emulator("--rate", "2000", *AT_HOME, "--garble-at", "query:3=0x21")
-    journal = resume_journal(tmp_path / "session.jsonl")
-    with RhinoArm(
-        emu.port, journal=journal, resume=True, robot=rhino, link=PATIENT_LINK, motion=SWEEP_MOTION
-    ) as arm:
+    emu, journal, arm = resumed("--garble-at", "query:3=0x21")
+    with arm:
         state = arm.move_joints([1.0, -0.5, 0.5, 0.3, 0.0])
     log = emu.log()
     assert any(e.get("fault") == "garbled to 0x21" for e in log)

@@ -129,19 +129,12 @@ def test_the_link_going_away_mid_move(emulator, open_arm, journal_path):
 
 
 def test_keyboard_interrupt_mid_move_stops_the_arm(
-    emulator, rhino, fast_link, journal_path, resume_journal
+    emulator, make_arm, journal_path, resume_journal
 ):
     # A slow emulator so the move is long; resume skips homing at that speed.
     resume_journal(journal_path)
     emu = emulator("--rate", "200", "--reset-time", "0.01", fast=False)
-    arm = RhinoArm(
-        emu.port,
-        journal=journal_path,
-        resume=True,
-        robot=rhino,
-        link=fast_link,
-        motion=MotionSettings(poll_interval=0.005, stall_time=0.5),
-    )
+    arm = make_arm(emu, resume=True, motion=MotionSettings(poll_interval=0.005, stall_time=0.5))
 
     def interrupt_once_moving():
         deadline = time.monotonic() + 10

@@ -23,23 +23,11 @@ from kinframe._launch import python_module_command
 from kinframe_hardware.arm import RhinoArm
 from kinframe_hardware.journal import read_journal, sent_commands
 from kinframe_hardware.signals import SignalReceived
+from tests.hardware._emulate import emulate_options
 
 #: Motors at 5,000 steps/s: homing stays quick, and the full-range moves below take about a
 #: second each, so a signal sent once the emulator reports motion lands in the middle of one.
-SESSION = [
-    "rhino",
-    "session",
-    "--emulate",
-    "--emulator-rate",
-    "5000",
-    "--emulator-args=--reset-time 0.01",
-    "--poll-interval",
-    "0.001",
-    "--stall-time",
-    "0.1",
-    "--read-timeout",
-    "0.3",
-]
+SESSION = ["rhino", "session", *emulate_options(rate=5000, poll_interval=0.001, stall_time=0.1)]
 MOVES = "move 2.9 -2.3 2.3 2.3 3.1\nmove -2.9 0.7 -2.3 -2.3 -3.1\n"
 #: How soon after the signal the controller must have received Q [s] (generous: the machine
 #: may be busy; the driver itself needs a few milliseconds).
@@ -215,20 +203,12 @@ def test_sigkill_is_the_one_end_the_readme_explains():
 
 # -- the same, in-process, through the Python API ---------------------------------------------
 @pytest.fixture
-def session(emulator, rhino, journal_path, fast_link, fast_motion):
+def session(emulator, make_arm):
     """A fresh emulator and a maker of fast :class:`RhinoArm` sessions (not opened) on it."""
     emu = emulator()
 
     def make(**kwargs) -> RhinoArm:
-        arm = RhinoArm(
-            emu.port,
-            journal=journal_path,
-            robot=rhino,
-            link=fast_link,
-            motion=fast_motion,
-            **kwargs,
-        )
-        return arm
+        return make_arm(emu, **kwargs)
 
     return emu, make
 

@@ -135,39 +135,27 @@ def test_unequal_links_have_one_solution_on_the_inner_boundary(tmp_path):
     assert inside.reason is IKReason.OUT_OF_REACH and "[0.4, 1.6]" in inside.message
 
 
-def test_a_joint_about_another_axis_is_not_planar(tmp_path):
-    robot = _write_chain(
-        tmp_path,
-        [
-            ("revolute", "0 0 1", "0 0 0", "0 0 0", "-1", "1"),
-            ("revolute", "0 1 0", "1 0 0", "0 0 0", "-1", "1"),
-        ],
-        tool=("1 0 0", 0.0),
-    )
-    with pytest.raises(NoClosedFormError, match="'j2'.*neither a rotation about z"):
-        planar_chain(robot)
+#: Chains with no planar closed form: a joint about z at the base, then a second joint (axis,
+#: xyz, rpy) with the tool 1 m along its x, or none with the tool at the first joint (a link of
+#: zero length); what refuses the chain, and what the error says.
+NOT_PLANAR = {
+    "other axis": (("0 1 0", "1 0 0", "0 0 0"), planar_chain, "'j2'.*neither a rotation about z"),
+    "tilted placement": (("0 0 1", "1 0 0", "0.2 0 0"), PlanarSolver, "tilts the z axis"),
+    "zero-length link": (None, PlanarSolver, "zero length"),
+}
+
+
+@pytest.mark.parametrize(("second", "refuse", "match"), NOT_PLANAR.values(), ids=NOT_PLANAR)
+def test_a_chain_that_is_not_planar_has_no_closed_form(tmp_path, second, refuse, match):
+    joints = [("revolute", "0 0 1", "0 0 0", "0 0 0", "-1", "1")]
+    tool = "0 0 0"
+    if second is not None:
+        joints.append(("revolute", *second, "-1", "1"))
+        tool = "1 0 0"
+    robot = _write_chain(tmp_path, joints, tool=(tool, 0.0))
+    with pytest.raises(NoClosedFormError, match=match):
+        refuse(robot)
     assert analytic_solver(robot) is None
-
-
-def test_a_tilted_placement_is_not_planar(tmp_path):
-    robot = _write_chain(
-        tmp_path,
-        [
-            ("revolute", "0 0 1", "0 0 0", "0 0 0", "-1", "1"),
-            ("revolute", "0 0 1", "1 0 0", "0.2 0 0", "-1", "1"),
-        ],
-        tool=("1 0 0", 0.0),
-    )
-    with pytest.raises(NoClosedFormError, match="tilts the z axis"):
-        PlanarSolver(robot)
-
-
-def test_a_zero_length_link_has_no_closed_form(tmp_path):
-    robot = _write_chain(
-        tmp_path, [("revolute", "0 0 1", "0 0 0", "0 0 0", "-1", "1")], tool=("0 0 0", 0.0)
-    )
-    with pytest.raises(NoClosedFormError, match="zero length"):
-        PlanarSolver(robot)
 
 
 def test_a_slide_along_an_oblique_axis(tmp_path, rng):

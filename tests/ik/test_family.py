@@ -9,14 +9,7 @@ import pytest
 from kinframe.ik.base import IKReason, Target
 from kinframe.ik.family import SKIP_REASONS, FamilySweep, solution_family
 from kinframe.ik.numeric import NumericIKError
-
-
-def fk_errors(robot, q, frame, target):
-    T = robot.fk(q, frame)
-    position = np.linalg.norm(T[:3, 3] - target.position)
-    if target.rotation is None:
-        return position, 0.0
-    return position, np.linalg.norm(pin.log3(T[:3, :3].T @ target.rotation))
+from tests.ik.numeric._fk import fk_errors
 
 
 def check_family(robot, frame, target, result, free_index):

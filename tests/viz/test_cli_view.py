@@ -21,6 +21,17 @@ def run(kinframe_main, capsys, *argv):
     return code, out, err
 
 
+@pytest.fixture
+def send(kinframe_main, capsys, meshcat_server):
+    """``send(ROBOT, *argv)``: ``kinframe view ROBOT *argv`` on the running meshcat server,
+    returning (code, out, err)."""
+
+    def view(robot, *argv):
+        return run(kinframe_main, capsys, "view", robot, "--zmq-url", meshcat_server.zmq_url, *argv)
+
+    return view
+
+
 def test_view_serves_until_ctrl_c_then_stops_its_server(free_port):
     proc = subprocess.Popen(
         [
@@ -60,29 +71,11 @@ def test_view_serves_until_ctrl_c_then_stops_its_server(free_port):
         socket.create_connection(("127.0.0.1", free_port), timeout=1).close()
 
 
-def test_view_sends_the_scene_to_a_running_server(
-    served_scene, kinframe_main, capsys, meshcat_server
-):
-    code, out, _ = run(
-        kinframe_main,
-        capsys,
-        "view",
-        "rhino_xr",
-        "--zmq-url",
-        meshcat_server.zmq_url,
-        "--frames",
-        "all",
-        "--target",
-        "0.3",
-        "0.1",
-        "0.2",
-        "--ghost",
-        "0.5",
-        "-0.5",
-        "0.5",
-        "0",
-        "0",
-    )
+def test_view_sends_the_scene_to_a_running_server(served_scene, send, meshcat_server):
+    code, out, _ = send(
+        "rhino_xr", "--frames", "all", "--target", "0.3", "0.1", "0.2",
+        "--ghost", "0.5", "-0.5", "0.5", "0", "0",
+    )  # fmt: skip
     assert code == 0
     assert "held: gripper" in out  # five arm values: the gripper is held by default
     assert f"viewer at {meshcat_server.web_url}" in out and "scene sent" in out
@@ -93,26 +86,11 @@ def test_view_sends_the_scene_to_a_running_server(
     assert "/meshcat/kinframe/frames/tool/x" in scene.objects
 
 
-def test_view_shows_ik_branches_and_the_velocity_ellipsoid(
-    served_scene, kinframe_main, capsys, meshcat_server
-):
-    code, out, _ = run(
-        kinframe_main,
-        capsys,
-        "view",
-        "planar_2r",
-        "--zmq-url",
-        meshcat_server.zmq_url,
-        "--q",
-        "pi/4",
-        "pi/2",
-        "--target",
-        "1.2",
-        "0.8",
-        "--ik",
-        "--ellipsoid",
-        "velocity",
-    )
+def test_view_shows_ik_branches_and_the_velocity_ellipsoid(served_scene, send, meshcat_server):
+    code, out, _ = send(
+        "planar_2r", "--q", "pi/4", "pi/2", "--target", "1.2", "0.8",
+        "--ik", "--ellipsoid", "velocity",
+    )  # fmt: skip
     assert code == 0 and "2 IK solution(s)" in out
     scene = served_scene(meshcat_server.zmq_url)
     assert scene.paths_under("/meshcat/kinframe/ghosts/ik/0")
@@ -121,26 +99,17 @@ def test_view_shows_ik_branches_and_the_velocity_ellipsoid(
     assert ellipsoids, sorted(scene.objects)
 
 
-def test_view_animates_a_trajectory_file(
-    served_scene, kinframe_main, capsys, meshcat_server, tmp_path
-):
+def test_view_animates_a_trajectory_file(served_scene, send, meshcat_server, tmp_path):
     t = np.linspace(0, 1, 11)
     np.savez(tmp_path / "motion.npz", t=t, q=np.column_stack([t, -t]))
     np.savetxt(
         tmp_path / "cloud.csv", np.random.default_rng(3).uniform(-2, 2, (50, 2)), delimiter=","
     )
-    code, _, _ = run(
-        kinframe_main,
-        capsys,
-        "view",
+    code, _, _ = send(
         "planar_2r",
-        "--zmq-url",
-        meshcat_server.zmq_url,
-        "--trajectory",
-        str(tmp_path / "motion.npz"),
-        "--points",
-        str(tmp_path / "cloud.csv"),
-    )
+        "--trajectory", str(tmp_path / "motion.npz"),
+        "--points", str(tmp_path / "cloud.csv"),
+    )  # fmt: skip
     assert code == 0
     scene = served_scene(meshcat_server.zmq_url)
     assert "/meshcat/kinframe/robot/visuals/link2_0" in scene.animated
@@ -194,12 +163,8 @@ def test_busy_port_is_reported(kinframe_main, capsys, free_port):
     assert f"web port {free_port} is already in use" in err
 
 
-def test_open_launches_the_browser_on_the_viewer_url(
-    kinframe_main, capsys, meshcat_server, monkeypatch
-):
+def test_open_launches_the_browser_on_the_viewer_url(send, meshcat_server, monkeypatch):
     opened = []
     monkeypatch.setattr("webbrowser.open", lambda url, new=0: opened.append(url))
-    code, _, _ = run(
-        kinframe_main, capsys, "view", "one_dof", "--zmq-url", meshcat_server.zmq_url, "--open"
-    )
+    code, _, _ = send("one_dof", "--open")
     assert code == 0 and opened == [meshcat_server.web_url]

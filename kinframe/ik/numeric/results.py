@@ -26,28 +26,22 @@ def search_result(
     if requested > 1:
         details["requested"] = requested
         details["solution_errors"] = end.errors
+    reason: IKReason | None = None
+    detail = ""
     if end.solutions:
         position_error, orientation_error = end.errors[0]
-        return IKResult(
-            end.solutions,
-            position_error=position_error,
-            orientation_error=orientation_error,
-            iterations=end.iterations,
-            method=method,
-            stop=end.stop,
-            restarts=end.restarts,
-            best=end.best,
-            details=details,
-        )
-    position_error, orientation_error = kinematics.errors(end.best, goal)
-    what = f"position error {position_error:.3g} m"
-    if goal.pose:
-        what += f", orientation error {orientation_error:.3g} rad"
-    budget = "time budget" if end.stop is StopCause.TIME_BUDGET else f"{end.restarts} restarts"
+    else:
+        position_error, orientation_error = kinematics.errors(end.best, goal)
+        what = f"position error {position_error:.3g} m"
+        if goal.pose:
+            what += f", orientation error {orientation_error:.3g} rad"
+        budget = "time budget" if end.stop is StopCause.TIME_BUDGET else f"{end.restarts} restarts"
+        reason = IKReason.NOT_CONVERGED
+        detail = f"best {what} after {end.iterations} iterations and {budget}"
     return IKResult(
-        [],
-        reason=IKReason.NOT_CONVERGED,
-        detail=f"best {what} after {end.iterations} iterations and {budget}",
+        end.solutions,
+        reason=reason,
+        detail=detail,
         position_error=position_error,
         orientation_error=orientation_error,
         iterations=end.iterations,
