@@ -210,7 +210,7 @@ def _self_motion_problem(
     """The ascent along ``held``'s self-motion: Gauss–Newton to ``tol`` after each step."""
     model = held.robot.model
 
-    def correct(q: np.ndarray, _budget: int) -> Correction:
+    def correct(q: np.ndarray, _budget: int, _free: np.ndarray) -> Correction:
         q, err = held.project(q, tol)
         return Correction(q, err <= tol)
 

@@ -1,18 +1,28 @@
 """Refinement of an off-line model's answer: the most manipulable configuration exactly at a
 point, within the joint limits (a bound-aware ascent along the self-motion, Eqs. 3.23–3.24).
 
-:meth:`kinframe.offline.ManipulabilityModel.refine` poses the problem; this module holds the
-ascent (:class:`SelfMotionProblem`) and its answer (:class:`Refinement`).
+:meth:`kinframe.offline.ManipulabilityModel.refine` poses the problem; this module holds it
+(:class:`SelfMotionProblem`: the functions, the starts, and the ascent, run by kinframe's one
+null-space ascent :func:`kinframe.ascent.null_space_ascent` with the joint limits as a
+:class:`~kinframe.ascent.Box`) and its answer (:class:`Refinement`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from functools import cached_property
 
 import numpy as np
 
+from kinframe.ascent import (
+    AscentProblem,
+    AscentSteps,
+    Box,
+    Correction,
+    face_gradient,
+    null_space_ascent,
+)
 from kinframe.exceptions import UnreachableTargetError
 from kinframe.ik.base import Target
 from kinframe.robot import Robot
@@ -23,6 +33,8 @@ __all__ = ["Refinement", "SelfMotionProblem"]
 
 #: Largest joint step of one ascent iteration [rad or m].
 _MAX_STEP = 0.1
+#: The ascent ends when its halved trial step is shorter than this [rad or m].
+_MIN_STEP = 1e-14
 #: KKT tolerance: a projected gradient (or a wrong-signed multiplier) below this fraction of
 #: ‖∇p‖ counts as zero.
 _KKT_TOL = 1e-7
@@ -107,23 +119,6 @@ class _Ascent:
     iterations: int
 
 
-class _Box(NamedTuple):
-    """The bounds of an ascent's chain joints (±inf when the limits are ignored)."""
-
-    lower: np.ndarray
-    upper: np.ndarray
-
-
-class _Move(NamedTuple):
-    """A trial move along the projected gradient ``d``: its length ``t``, and the nearest
-    bound along ``d``, joint ``j`` (chain index) at length ``room``."""
-
-    d: np.ndarray
-    t: float
-    room: float
-    j: int
-
-
 @dataclass(frozen=True)
 class SelfMotionProblem:
     """max p(θ) s.t. the frame at ``goal`` (planar rows), lower ≤ θ ≤ upper (chain joints)."""
@@ -173,10 +168,10 @@ class SelfMotionProblem:
         return float(np.linalg.norm(self.robot.fk(q, self.frame)[:2, 3] - self.goal[:2, 3]))
 
     def project(self, q: np.ndarray, free: np.ndarray) -> tuple[np.ndarray, float]:
-        """Gauss–Newton onto the point, moving only the ``free`` chain joints."""
+        """Gauss–Newton onto the point, moving only the ``free`` chain joints (indices)."""
         from kinframe.redundancy import project_onto_task
 
-        if not free.any():
+        if not free.size:
             return q, self.error(q)
         q, _ = project_onto_task(
             self.robot,
@@ -207,7 +202,7 @@ class SelfMotionProblem:
         """Starts of the limit-free and of the bounded ascents, best first."""
         from kinframe.redundancy import RedundancyError, null_space, trace_self_motion
 
-        everything = np.ones(self.q_index.size, dtype=bool)
+        everything = np.arange(self.q_index.size)
         q_on, err = self.project(np.array(q_cell, dtype=float), everything)
         if err > self.tol:
             return [], []
@@ -264,117 +259,68 @@ class SelfMotionProblem:
         return q if self.error(q) <= self.tol and self.wrapped(q) is not None else None
 
     # -- the ascent ---------------------------------------------------------------------------
-    def _kkt(self, q: np.ndarray, held: np.ndarray):
-        """Projected gradient d on the face of the ``held`` joints, and each held joint's
-        multiplier, signed so that ≥ 0 means ∂p pushes it out of its limits (KKT)."""
-        J, g = self.jacobian(q), self.gradient(q)
-        C = np.vstack([J, np.eye(held.size)[held]])
-        coeffs = np.linalg.lstsq(C.T, g, rcond=None)[0]
-        d = g - C.T @ coeffs
-        x = q[self.q_index]
-        side = np.where(x >= self.upper, 1.0, -1.0)[held]
-        multipliers = np.zeros(held.size)
-        multipliers[held] = coeffs[J.shape[0] :] * side
-        return d, multipliers, max(float(np.linalg.norm(g)), 1e-300)
-
-    def ascent_state(self, q: np.ndarray, iterations: int = 0) -> _Ascent:
-        x = q[self.q_index]
-        held = (x <= self.lower) | (x >= self.upper)
-        d, mult, gnorm = self._kkt(q, held)
-        while held.any() and mult[held].min() < -_KKT_TOL * gnorm:
-            held[np.flatnonzero(held)[np.argmin(mult[held])]] = False
-            d, mult, gnorm = self._kkt(q, held)
-        stationarity = float(np.linalg.norm(d)) / gnorm
-        return _Ascent(q, self.p(q), held, stationarity, stationarity <= _KKT_TOL, iterations)
+    @cached_property
+    def box(self) -> Box:
+        """The joint limits of the chain, per column of :meth:`jacobian`."""
+        return Box(self.q_index, self.lower, self.upper)
 
     def ascend(self, q: np.ndarray, max_iterations: int, bounded: bool = True) -> _Ascent:
-        """Active-set projected-gradient ascent of p along the self-motion (see ``refine``)."""
-        k = self.q_index.size
-        box = (
-            _Box(self.lower, self.upper)
-            if bounded
-            else _Box(np.full(k, -np.inf), np.full(k, np.inf))
+        """Active-set projected-gradient ascent of p along the self-motion (see ``refine``):
+        :func:`kinframe.ascent.null_space_ascent` with a Barzilai–Borwein step, the limits
+        as a :class:`~kinframe.ascent.Box` (``bounded``) and Gauss–Newton onto the point."""
+        steps = AscentSteps(
+            max_step=_MAX_STEP,
+            tol=0.0,
+            min_step=_MIN_STEP,
+            gradient_rtol=_KKT_TOL,
+            max_iterations=max_iterations,
         )
-        lo, hi = box
-        q = np.array(q, dtype=float)
-        held = np.zeros(k, dtype=bool)
-        p = self.p(q)
-        t = math.inf
-        prev = None
-        it = 0
-        for it in range(1, max_iterations + 1):
-            d, mult, gnorm = self._kkt(q, held)
-            dnorm = float(np.linalg.norm(d))
-            if dnorm <= _KKT_TOL * gnorm:
-                if not held.any() or mult[held].min() >= -_KKT_TOL * gnorm:
-                    break
-                held[np.flatnonzero(held)[np.argmin(mult[held])]] = False
-                prev = None
-                continue
-            x = q[self.q_index]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                room = np.where(d > 0, (hi - x) / d, np.where(d < 0, (lo - x) / d, np.inf))
-            room[held] = np.inf
-            j = int(np.argmin(room))
-            if room[j] <= 0.0:  # at a bound, and the gradient leads out: hold the joint
-                held[j] = True
-                prev = None
-                continue
-            # Barzilai–Borwein length along d (a secant estimate of the curvature of p on the
-            # face), doubled while p stays convex, capped at _MAX_STEP.
-            if prev is not None:
-                s, y = x - prev[0], d - prev[1]
-                sy = float(s @ y)
-                t = float(s @ s) / -sy if sy < 0 else 2.0 * t
-            t = min(t, _MAX_STEP / dnorm)
-            prev = (x.copy(), d.copy())
-            while True:
-                move = _Move(d, t, float(room[j]), j)
-                q_try, held_try, p_try = self._try_step(q, move, held, box)
-                if p_try >= p - 1e-15 * abs(p):
-                    break
-                t = 0.5 * min(t, room[j])
-                if t * dnorm < 1e-14:
-                    return self._finish(q, bounded, it)
-            q, held, p = q_try, held_try, p_try
-        return self._finish(q, bounded, it)
-
-    def _try_step(
-        self, q: np.ndarray, move: _Move, held: np.ndarray, box: _Box
-    ) -> tuple[np.ndarray, np.ndarray, float]:
-        """q + t d on the face (stopping on joint j's bound at ``room``), back on the point:
-        the point, the joints held and p there (−inf when the move is refused)."""
-        d, t, room, j = move
-        lo, hi = box
-        qi = self.q_index
-        q_pred = q.copy()
-        held = held.copy()
-        if t >= room:
-            q_pred[qi] = q[qi] + room * d
-            q_pred[qi[j]] = hi[j] if d[j] > 0 else lo[j]
-            held[j] = True
-        else:
-            q_pred[qi] = q[qi] + t * d
-        for _ in range(3):
-            q_try, err = self.project(q_pred, ~held)
-            x = q_try[qi]
-            over = ~held & ((x < lo) | (x > hi))
-            if err > self.tol:
-                return q, held, -np.inf
-            if not over.any():
-                return q_try, held, self.p(q_try)
-            # The correction (second order in t) pushed a joint past its bound: hold it there.
-            q_pred = q_try.copy()
-            q_pred[qi[over]] = np.clip(x[over], lo[over], hi[over])
-            held |= over
-        return q, held, -np.inf
-
-    def _finish(self, q: np.ndarray, bounded: bool, iterations: int) -> _Ascent:
+        q, iterations = null_space_ascent(q, self._ascent_problem(bounded), steps)
         if bounded:
             return self.ascent_state(q, iterations)
-        d, _, gnorm = self._kkt(q, np.zeros(self.q_index.size, dtype=bool))
-        stationarity = float(np.linalg.norm(d)) / gnorm
-        held = np.zeros(self.q_index.size, dtype=bool)
+        none = np.zeros(self.q_index.size, dtype=bool)
+        stationarity, _ = self._stationarity(q, none)
+        return _Ascent(q, self.p(q), none, stationarity, stationarity <= _KKT_TOL, iterations)
+
+    def _ascent_problem(self, bounded: bool) -> AscentProblem:
+        qi = self.q_index
+
+        def correct(q: np.ndarray, _budget: int, free: np.ndarray) -> Correction:
+            q, err = self.project(q, free)
+            return Correction(q, err <= self.tol)
+
+        def integrate(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+            out = q.copy()
+            out[qi] = q[qi] + dq
+            return out
+
+        return AscentProblem(
+            jacobian=self.jacobian,
+            gradient=self.gradient,
+            correct=correct,
+            integrate=integrate,
+            difference=lambda q0, q1: q1[qi] - q0[qi],
+            bounds=self.box if bounded else None,
+            objective=self.p,
+        )
+
+    def _stationarity(self, q: np.ndarray, held: np.ndarray) -> tuple[float, np.ndarray]:
+        """‖κ‖ / ‖∂p/∂θ‖ on the face of the ``held`` chain joints, and their multipliers,
+        signed so that ≥ 0 means ∂p pushes them out of their limits (KKT)."""
+        g = self.gradient(q)
+        kappa, multipliers = face_gradient(self.jacobian(q), g, held)
+        gnorm = max(float(np.linalg.norm(g)), 1e-300)
+        return float(np.linalg.norm(kappa)) / gnorm, multipliers * self.box.outward(q) / gnorm
+
+    def ascent_state(self, q: np.ndarray, iterations: int = 0) -> _Ascent:
+        """The KKT measures at ``q``: the joints at a limit, less those whose multiplier says
+        p grows inwards."""
+        x = q[self.q_index]
+        held = (x <= self.lower) | (x >= self.upper)
+        stationarity, mult = self._stationarity(q, held)
+        while held.any() and mult[held].min() < -_KKT_TOL:
+            held[np.flatnonzero(held)[np.argmin(mult[held])]] = False
+            stationarity, mult = self._stationarity(q, held)
         return _Ascent(q, self.p(q), held, stationarity, stationarity <= _KKT_TOL, iterations)
 
     def result(

@@ -4,10 +4,8 @@ internal motions that climb an objective."""
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
-from kinframe.ascent import AscentProblem, AscentSteps, Correction, null_space_ascent
 from kinframe.metrics import manipulability, manipulability_gradient
 from kinframe.redundancy import (
     RedundancyError,
@@ -18,7 +16,7 @@ from kinframe.redundancy import (
     task_error,
     trace_self_motion,
 )
-from kinframe.tasks import HeldTask, TaskError
+from kinframe.tasks import TaskError
 
 LENGTHS_3R = (1.0, 0.8, 0.6)  # planar_3r.urdf
 
@@ -158,9 +156,9 @@ def test_ascend_self_motion_reaches_a_stationary_maximum(planar_3r):
     assert max(objective(qk) for qk in trace.q) <= objective(q) + 1e-12
 
 
-# -- the shared null-space ascent: the same answers as the two ascents it replaced ------------
-# Recorded with the ascents as they were before kinframe.ascent was their one home
-# (redundancy's ascend_self_motion and numeric IK's fixed-gain _ascend loop).
+# -- the shared null-space ascent: the same answers as the ascent it replaced ----------------
+# Recorded with ascend_self_motion as it was before kinframe.ascent was its home (the ascent
+# itself, and its other callers, are tested in tests/test_ascent.py).
 PANDA_Q0 = np.array(
     [
         -2.1522871030335962,
@@ -219,62 +217,3 @@ def test_shared_ascent_gives_the_recorded_panda_answer_on_some_joints(panda):
     ]
     np.testing.assert_allclose(q, expected, atol=1e-9)
     np.testing.assert_array_equal(q[[4, 6]], PANDA_Q0[[4, 6]])  # held joints stay
-
-
-def test_shared_ascent_with_a_fixed_gain_gives_numeric_iks_recorded_answer(panda):
-    # Numeric IK's shape of the ascent: Δθ = K κ with K = 2, stop at ‖κ‖ ≤ 1e-4, columns 4 and
-    # 6 held, a correction after every step, 12 iterations of budget.
-    held = HeldTask(panda, panda.fk(PANDA_Q0, "panda_hand"), "panda_hand", "position")
-    free = np.array([0, 1, 2, 3, 5])
-
-    def correct(q, budget):
-        assert budget >= 1
-        q, err = project_onto_task(panda, q, held.goal, "panda_hand", "position", joints=free)
-        return Correction(q, err <= 1e-12)
-
-    _, gradient = _manipulability_of(panda, "panda_hand", "position")
-    problem = AscentProblem(
-        jacobian=held.jacobian,
-        gradient=gradient,
-        correct=correct,
-        integrate=lambda q, dq: pin.integrate(panda.model, q, dq),
-        columns=free,
-    )
-    steps = AscentSteps(gain=2.0, tol=0.0, gradient_tol=1e-4, max_iterations=12)
-    q, iterations = null_space_ascent(PANDA_Q0, problem, steps)
-    assert iterations == 12
-    expected = [
-        -2.0392351480447037,
-        0.06502814534271023,
-        0.43578031240578785,
-        -2.971609318799363,
-        -2.0401275103074736,
-        3.5385528119928678,
-        -2.489240929416891,
-    ]
-    np.testing.assert_allclose(q, expected, atol=1e-9)
-
-
-def test_shared_ascent_options_are_validated_once():
-    with pytest.raises(RedundancyError, match="gain"):
-        AscentSteps(gain=0.0)
-    with pytest.raises(RedundancyError, match="tol must be a finite number > 0"):
-        AscentSteps(tol=0.0)  # the Barzilai–Borwein length needs a shortest step
-    with pytest.raises(RedundancyError, match="max_iterations"):
-        AscentSteps(max_iterations=-1)
-    problem = AscentProblem(
-        jacobian=lambda q: np.ones((1, 2)),
-        gradient=lambda q: np.zeros(2),
-        correct=lambda q, budget: Correction(q, True),
-        integrate=lambda q, dq: q + dq,
-    )
-    with pytest.raises(RedundancyError, match="needs the objective"):
-        null_space_ascent(np.zeros(2), problem, AscentSteps())
-    bad = AscentProblem(
-        jacobian=lambda q: np.ones((1, 2)),
-        gradient=lambda q: np.zeros(3),
-        correct=lambda q, budget: Correction(q, True),
-        integrate=lambda q, dq: q + dq,
-    )
-    with pytest.raises(RedundancyError, match="2 finite numbers"):
-        null_space_ascent(np.zeros(2), bad, AscentSteps(gain=1.0))

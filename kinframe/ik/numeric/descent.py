@@ -5,7 +5,8 @@
 * :func:`descend_fixed`: ``"pinv"`` or ``"sr"``, which take every step.
 * :func:`ascend`: once the goal is met, move along the self-motion manifold with
   Δθ = (I − J#J) K ∂p/∂θ and re-converge (Eqs. 3.23–3.24), so redundant robots end at a
-  solution that (locally) maximises p.
+  solution that (locally) maximises p: kinframe's one null-space ascent,
+  :func:`kinframe.ascent.null_space_ascent`, posed by :func:`self_motion`.
 
 An attempt that stalls (its error not halved over a window of iterations) or runs out of
 iterations ends without the goal; the search then restarts elsewhere.
@@ -18,9 +19,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from kinframe.ascent import AscentProblem, AscentSteps, Correction, null_space_ascent
 from kinframe.ik.numeric.limits import Limits, StepRule
-from kinframe.ik.numeric.options import Gradient, NumericIKError
-from kinframe.ik.numeric.steps import MU_MAX, PINV_RCOND, Cholesky, adapt_damping, lm_step
+from kinframe.ik.numeric.options import NumericIKError, NumericOptions
+from kinframe.ik.numeric.steps import MU_MAX, Cholesky, adapt_damping, lm_step
 from kinframe.ik.numeric.task import Evaluate
 
 __all__ = [
@@ -31,6 +33,7 @@ __all__ = [
     "ascend",
     "descend_dls",
     "descend_fixed",
+    "self_motion",
     "stalled",
 ]
 
@@ -78,13 +81,11 @@ class Problem(NamedTuple):
 
 
 class SelfMotion(NamedTuple):
-    """A secondary objective p(q) to maximise along the self-motion: its gradient ∂p/∂θ
-    (``nv``; the entries of held joints are ignored), the gain K of Eq. 3.24 and the stop
-    tolerance on ‖(I − J#J) ∂p/∂θ‖."""
+    """The null-space ascent after a converged descent (:func:`self_motion`): what
+    :func:`kinframe.ascent.null_space_ascent` climbs, and its steps."""
 
-    gradient: Gradient
-    gain: float
-    tol: float
+    problem: AscentProblem
+    steps: AscentSteps
 
 
 def descend_dls(
@@ -145,47 +146,58 @@ def descend_fixed(problem: Problem, q: np.ndarray, rule: StepRule, max_iteration
     return Outcome(q, met, max_iterations, False, cost)
 
 
-def ascend(
-    problem: Problem, solution: Outcome, objective: SelfMotion, mu: float, max_iterations: int
-) -> tuple[Outcome, int]:
-    """Climb p along the self-motion manifold from a ``solution`` (Eqs. 3.23–3.24).
+def self_motion(problem: Problem, options: NumericOptions, nv: int) -> SelfMotion | None:
+    """The ascent of ``options.nullspace_gradient`` along the self-motion of ``problem``'s goal
+    (Eqs. 3.23–3.24), or ``None`` when none is asked (no gradient, or a zero gain).
 
-    Each round takes the internal motion Δθ = (I − J#J) K ∂p/∂θ (the Cartesian command of
-    Eq. 3.23 is zero: the goal is met), then re-converges onto the goal with
-    :func:`descend_dls` (initial damping scale ``mu``), which corrects the drift of the finite
-    step. Stops when the projected gradient is below ``objective.tol``, when a step leaves the
-    goal for good (a limit), after ``max_iterations`` iterations in all, or at the deadline.
+    Steps Δθ = K (I − J#J) ∂p/∂θ with K = ``nullspace_gain`` on the joints not held, brought
+    into the limits, each re-converged onto the goal by :func:`descend_dls` (damping scale
+    ``damping`` for ``"dls"``, 1 otherwise; stall window ``max_iterations``); it stops when
+    ‖(I − J#J) ∂p/∂θ‖ ≤ ``nullspace_tol``, when a step leaves the goal for good (a limit),
+    after ``max_iterations`` iterations in all, or at the deadline.
+    """
+    gradient = options.nullspace_gradient
+    if gradient is None or options.nullspace_gain <= 0:
+        return None
+    limits, window = problem.limits, options.max_iterations
+    mu = options.step_damping if options.method == "dls" else 1.0
+
+    def correct(q: np.ndarray, budget: int, _free: np.ndarray) -> Correction:
+        # The held joints stay: evaluate zeroes their Jacobian columns.
+        back = descend_dls(problem, q, mu, budget, window)
+        return Correction(back.q, back.converged, back.iterations, back.timed_out)
+
+    def checked(q: np.ndarray) -> np.ndarray:
+        g = np.asarray(gradient(q), dtype=float).reshape(-1)
+        if g.shape != (nv,) or not np.all(np.isfinite(g)):
+            raise NumericIKError(
+                f"nullspace_gradient must return {nv} finite numbers (one per degree of "
+                f"freedom), got {g.size}"
+            )
+        return g
+
+    ascent = AscentProblem(
+        jacobian=lambda q: problem.evaluate(q)[1],
+        gradient=checked,
+        correct=correct,
+        integrate=lambda q, dq: limits.into_limits(limits.integrate(q, dq)),
+        columns=np.setdiff1d(np.arange(nv), problem.held_v) if problem.held_v.size else None,
+    )
+    steps = AscentSteps(
+        gain=options.nullspace_gain,
+        tol=0.0,
+        gradient_tol=options.nullspace_tol,
+        max_iterations=options.max_iterations,
+    )
+    return SelfMotion(ascent, steps)
+
+
+def ascend(solution: Outcome, motion: SelfMotion) -> tuple[Outcome, int]:
+    """Climb p along the self-motion manifold from a converged ``solution`` (:func:`self_motion`).
 
     Returns:
         The solution reached (same iterations and time-out flag as ``solution``, cost 0), and
         the iterations the ascent used.
     """
-    limits = problem.limits
-    q, iterations = solution.q, 0
-    while iterations < max_iterations:
-        J = problem.evaluate(q)[1]
-        g = _gradient(objective, q, J.shape[1], problem.held_v)
-        projected = g - np.linalg.pinv(J, rcond=PINV_RCOND) @ (J @ g)
-        if np.linalg.norm(projected) <= objective.tol:
-            break
-        moved = limits.into_limits(limits.integrate(q, objective.gain * projected))
-        back = descend_dls(problem, moved, mu, max(1, max_iterations - iterations), max_iterations)
-        iterations += back.iterations + 1
-        if not back.converged:
-            break  # the step left the goal for good (a limit): keep the last solution
-        q = back.q
-        if back.timed_out:
-            break
+    q, iterations = null_space_ascent(solution.q, motion.problem, motion.steps)
     return Outcome(q, True, solution.iterations, solution.timed_out, 0.0), iterations
-
-
-def _gradient(objective: SelfMotion, q: np.ndarray, nv: int, held_v: np.ndarray) -> np.ndarray:
-    g = np.asarray(objective.gradient(q), dtype=float).reshape(-1)
-    if g.shape != (nv,) or not np.all(np.isfinite(g)):
-        raise NumericIKError(
-            f"nullspace_gradient must return {nv} finite numbers (one per degree of freedom), "
-            f"got {g.size}"
-        )
-    if held_v.size:
-        g[held_v] = 0.0
-    return g

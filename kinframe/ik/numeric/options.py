@@ -150,10 +150,11 @@ class NumericOptions:
                 f"distinct_tol must be a positive joint distance [rad or m], got "
                 f"{self.distinct_tol}"
             )
-        if not self.nullspace_gain >= 0 or not self.nullspace_tol > 0:
+        gain, tol = self.nullspace_gain, self.nullspace_tol
+        if not (0 <= gain < math.inf and 0 < tol < math.inf):
             raise NumericIKError(
-                f"nullspace_gain must be ≥ 0 and nullspace_tol > 0, got {self.nullspace_gain} "
-                f"and {self.nullspace_tol}"
+                f"nullspace_gain must be ≥ 0 and nullspace_tol > 0 (finite numbers), got {gain} "
+                f"and {tol}"
             )
 
     def _check_search(self) -> None:

@@ -21,6 +21,7 @@ from kinframe.ik.numeric.descent import (
     ascend,
     descend_dls,
     descend_fixed,
+    self_motion,
 )
 from kinframe.ik.numeric.options import NumericOptions
 from kinframe.ik.numeric.starts import Starts, patience
@@ -82,12 +83,7 @@ class Search:
                 options.method, options.step_damping, options.max_step, problem.cholesky
             )
         )
-        gradient = options.nullspace_gradient
-        self._self_motion = (
-            SelfMotion(gradient, options.nullspace_gain, options.nullspace_tol)
-            if gradient is not None and options.nullspace_gain > 0
-            else None
-        )
+        self._self_motion: SelfMotion | None = self_motion(problem, options, kinematics.model.nv)
 
     def run(self, resume: Resume | None = None) -> SearchEnd:
         """Attempt after attempt (from the one ``resume`` stands in, if given)."""
@@ -133,8 +129,7 @@ class Search:
             )
         if not outcome.converged or self._self_motion is None:
             return outcome, outcome.iterations
-        mu = options.step_damping if options.method == "dls" else 1.0
-        climbed, extra = ascend(problem, outcome, self._self_motion, mu, options.max_iterations)
+        climbed, extra = ascend(outcome, self._self_motion)
         return climbed, outcome.iterations + extra
 
     def _keep(
