@@ -25,7 +25,13 @@ import numpy as np
 
 from kinframe.cli._format import add_json_flag
 from kinframe.cli.format import fmt_vector, parse_numbers, print_json
-from kinframe.cli.robot_options import add_model_options, held_json, held_line, robot_from_args
+from kinframe.cli.robot_options import (
+    add_model_options,
+    add_robot_argument,
+    held_json,
+    held_line,
+    robot_from_args,
+)
 from kinframe.exceptions import KinframeError
 from kinframe.robot import load_robot
 
@@ -82,7 +88,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description="Sample configurations within the joint limits and summarise the reachable "
         "workspace of a frame: boundary radii for planar robots, a voxel grid otherwise.",
     )
-    p.add_argument("robot", metavar="ROBOT", help="bundled name, URDF path, or example-robot-data")
+    add_robot_argument(p)
     p.add_argument("--frame", help="frame (default: the robot's end effector)")
     p.add_argument(
         "--samples", type=parse_count, default=200_000, help="configurations (default 2e5)"
