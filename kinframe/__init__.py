@@ -25,8 +25,9 @@ from kinframe.exceptions import (
 )
 from kinframe.frame_graph import FrameGraph
 from kinframe.ik import IKReason, IKResult, StopCause, Target, solve_ik
+from kinframe.loading import available_robot_names, load_robot
 from kinframe.registry import BUNDLED, RobotSpec, bundled_names, example_robot_data_names
-from kinframe.robot import Robot, available_robot_names, load_robot
+from kinframe.robot import Robot
 from kinframe.trajectory import Trajectory
 from kinframe.transforms import (
     complete_transform,

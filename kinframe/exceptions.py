@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 from collections.abc import Iterable, Sequence
+from pathlib import Path
 
 
 class KinframeError(Exception):
@@ -147,7 +148,7 @@ class MeshNotFoundError(KinframeError):
         self,
         uri: str,
         urdf: str,
-        searched: Sequence[str] = (),
+        searched: Sequence[str | Path] = (),
         detail: str = "",
         others: int = 0,
     ):
@@ -184,7 +185,7 @@ class MeshOutsideFoldersError(MeshNotFoundError):
         allowed: the folders meshes may be read from (in ``searched`` too).
     """
 
-    def __init__(self, uri: str, urdf: str, path: str, allowed: Sequence[str]):
+    def __init__(self, uri: str, urdf: str, path: str, allowed: Sequence[str | Path]):
         self.uri = uri
         self.urdf = str(urdf)
         self.path = str(path)

@@ -83,8 +83,8 @@ class FrameGraph:
             node = queue.popleft()
             if node == b:
                 chain = [b]
-                while previous[chain[-1]] is not None:
-                    chain.append(previous[chain[-1]])  # type: ignore[arg-type]
+                while (before := previous[chain[-1]]) is not None:
+                    chain.append(before)
                 return chain[::-1]
             for nxt in self._edges[node]:
                 if nxt not in previous:

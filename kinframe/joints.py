@@ -38,7 +38,7 @@ import pinocchio as pin
 
 from kinframe.exceptions import ConfigurationError, JointNotFoundError
 
-__all__ = ["JOINT_KINDS", "Joint", "JointSpace", "joint_table"]
+__all__ = ["JOINT_KINDS", "Joint", "JointSpace", "joint_kind", "joint_table"]
 
 #: Every kind a :class:`Joint` can have.
 JOINT_KINDS = (
@@ -115,7 +115,9 @@ class Joint:
 _MIMIC_LEADER = re.compile(r"Mimicked joint id:\s*(\d+)")
 
 
-def _kind(joint) -> str:
+def joint_kind(joint: pin.JointModel) -> str:
+    """The kind (one of :data:`JOINT_KINDS`) of a Pinocchio joint model: the one place that
+    reads Pinocchio's joint type names."""
     short = joint.shortname()
     if short == "JointModelMimic":
         return "mimic"
@@ -167,7 +169,7 @@ def joint_table(model: pin.Model) -> tuple[Joint, ...]:
     names = list(model.names)
     for index in range(1, model.njoints):
         jm = model.joints[index]
-        kind = _kind(jm)
+        kind = joint_kind(jm)
         leader, scaling, offset = None, 1.0, 0.0
         values = _value_names(names[index], kind, jm.nv)
         if kind == "mimic":
@@ -222,11 +224,7 @@ class JointSpace:
         self._value_index = {n: i for i, n in enumerate(self.value_names)}
         self._by_name = {j.name: j for j in self.joints}
         # Joints whose q entries are not their values (continuous pairs, quaternions, …).
-        self._manifold = tuple(
-            j
-            for j in self.independent
-            if j.kind in ("continuous", "floating", "spherical", "planar")
-        )
+        self._manifold = tuple(j for j in self.independent if j.kind in _MANIFOLD_KINDS)
         self.identity = not self._manifold  # q and the joint values are the same vector
 
     # -- masks over q and v ---------------------------------------------------------------------
@@ -261,6 +259,13 @@ class JointSpace:
             start = {"floating": 3, "planar": 2}.get(j.kind, 0)
             mask[j.idx_q + start : j.idx_q + j.nq] = True
         return mask
+
+    @cached_property
+    def q_names(self) -> tuple[str, ...]:
+        """A label per ``q`` entry: the joint's name, with ``[k]`` for a joint of several."""
+        return tuple(
+            f"{j.name}[{k}]" if j.nq > 1 else j.name for j in self.joints for k in range(j.nq)
+        )
 
     @property
     def vector_space(self) -> bool:
@@ -304,6 +309,41 @@ class JointSpace:
                 upper[k : k + n] = np.where(bounded, hi, np.inf)
             k += n
         return lower, upper
+
+    # -- configurations -------------------------------------------------------------------------
+    def neutral(self) -> np.ndarray:
+        """Pinocchio's neutral ``q`` with each revolute and prismatic entry clipped into its
+        limits (a knee whose range excludes 0 starts at its nearest limit)."""
+        q = pin.neutral(self.model)
+        i = self._scalar_q
+        if i.size:
+            q[i] = np.clip(q[i], self.model.lowerPositionLimit[i], self.model.upperPositionLimit[i])
+        return q
+
+    @cached_property
+    def _scalar_q(self) -> np.ndarray:
+        """The ``q`` entries of revolute and prismatic joints (int array)."""
+        kinds = ("revolute", "prismatic")
+        return np.array([j.idx_q for j in self.joints if j.kind in kinds], dtype=int)
+
+    def random_q(self, rng: np.random.Generator) -> np.ndarray:
+        """A uniformly random ``q`` within the joint limits; unbounded entries (free-flyer
+        translations, prismatic joints without limits) in [−1, 1] m, continuous joints over
+        the full turn, and rotations uniform on the sphere of unit quaternions."""
+        lo_q, hi_q = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        if self.model.nq == self.model.nv:
+            return rng.uniform(
+                np.where(np.isfinite(lo_q), lo_q, -1), np.where(np.isfinite(hi_q), hi_q, 1)
+            )
+        # Joint values, then Pinocchio's q: unit pairs and quaternions stay on the manifold.
+        values = np.empty(self.n_values)
+        lower, upper = self.value_bounds()
+        k = 0
+        for joint in self.independent:
+            n = len(joint.value_names)
+            values[k : k + n] = _random_values(joint.kind, lower[k : k + n], upper[k : k + n], rng)
+            k += n
+        return self.to_q(values)
 
     # -- conversions ----------------------------------------------------------------------------
     def to_q(self, values: Sequence[float] | np.ndarray) -> np.ndarray:
@@ -363,9 +403,8 @@ class JointSpace:
         renormalised; further off (``(0.5, 0)``, ``(0, 0, 0, 0)``) it is refused, since Pinocchio
         would otherwise scale the rotation by its length.
         """
-        names = [f"{j.name}[{k}]" if j.nq > 1 else j.name for j in self.joints for k in range(j.nq)]
         what = "joint values" if self.identity else "configuration entries"
-        q = self._vector(q, self.model.nq, what, names)
+        q = self._vector(q, self.model.nq, what, self.q_names)
         for j in self._manifold:
             sl = slice(
                 j.idx_q + (3 if j.kind == "floating" else 2 if j.kind == "planar" else 0),
@@ -385,7 +424,7 @@ class JointSpace:
             q[sl] = part / norm
         return q
 
-    def _vector(self, values, size: int, what: str, names: Sequence[str]) -> np.ndarray:
+    def _vector(self, values: object, size: int, what: str, names: Sequence[str]) -> np.ndarray:
         try:
             arr = np.array(values, dtype=float).reshape(-1)
         except (TypeError, ValueError) as exc:
@@ -403,13 +442,30 @@ class JointSpace:
             )
         bad = ~np.isfinite(arr)
         if bad.any():
-            which = ", ".join(f"{names[i]}={arr[i]}" for i in np.flatnonzero(bad))
+            which = ", ".join(f"{names[i]}={arr[i]}" for i in np.flatnonzero(bad).tolist())
             raise ConfigurationError(
                 f"{self.name}: {what} must be finite numbers; got {which}",
                 expected=size,
                 got=arr.tolist(),
             )
         return arr
+
+
+def _random_values(
+    kind: str, lower: np.ndarray, upper: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
+    """Random joint values of one joint of ``kind`` with value bounds ``lower``, ``upper``."""
+    if kind in ("floating", "spherical"):
+        quat = rng.normal(size=4)  # a uniform rotation
+        rpy = pin.rpy.matrixToRpy(pin.Quaternion(quat / np.linalg.norm(quat)).matrix())
+        return rpy if lower.size == 3 else np.r_[rng.uniform(-1, 1, 3), rpy]
+    if kind == "continuous":
+        return np.array([rng.uniform(-np.pi, np.pi)])
+    if kind == "planar":
+        return np.r_[rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi)]
+    # within the limits; [−1, 1] where the URDF gives none
+    bounded = np.isfinite(lower) & np.isfinite(upper)
+    return rng.uniform(np.where(bounded, lower, -1), np.where(bounded, upper, 1))
 
 
 def _fmt(values: np.ndarray) -> str:

@@ -145,24 +145,40 @@ def _resolve(
     dirs = [Path(d) for d in search_dirs]
     scheme, separator, rest = text.partition("://")
     if not separator:
-        path = Path(text)
-        if path.is_absolute():
-            return _inside(_existing(path, uri, urdf_path), uri, urdf_path, roots), roots
-        for folder in [urdf_folder, *dirs]:
-            if (folder / path).is_file():
-                return _inside(folder / path, uri, urdf_path, roots), roots
-        raise MeshNotFoundError(uri, str(urdf_path), [urdf_folder, *dirs], f"no file {text}")
-    if scheme == "file":
+        path = _plain_path(text, uri, urdf_path, [urdf_folder, *dirs])
+    elif scheme == "file":
         # file:///abs/path → /abs/path; a relative file:// path is read from the URDF's folder.
         path = Path(unquote(rest))
         path = _existing(path if path.is_absolute() else urdf_folder / path, uri, urdf_path)
-        return _inside(path, uri, urdf_path, roots), roots
-    if scheme not in PACKAGE_SCHEMES:
+    elif scheme in PACKAGE_SCHEMES:
+        package, path = _package_file(uri, scheme, rest, urdf_path, dirs)
+        roots = [*roots, package]
+    else:
         raise MeshNotFoundError(
             uri,
             str(urdf_path),
             detail=f"the {scheme}:// scheme is not supported (use package://, file:// or a path)",
         )
+    return _inside(path, uri, urdf_path, roots), roots
+
+
+def _plain_path(text: str, uri: str, urdf_path: str | Path, folders: list[Path]) -> Path:
+    """An absolute path, or a relative one found first in ``folders`` (the URDF's, then the
+    package search folders, as Pinocchio looks)."""
+    path = Path(text)
+    if path.is_absolute():
+        return _existing(path, uri, urdf_path)
+    for folder in folders:
+        if (folder / path).is_file():
+            return folder / path
+    raise MeshNotFoundError(uri, str(urdf_path), folders, f"no file {text}")
+
+
+def _package_file(
+    uri: str, scheme: str, rest: str, urdf_path: str | Path, dirs: list[Path]
+) -> tuple[Path, Path]:
+    """(package folder, file) of ``uri``, ``SCHEME://REST`` with a package scheme
+    (``package://NAME/PATH`` or ``model://``)."""
     name, _, inner = rest.partition("/")
     if not name or not inner or name in (".", ".."):
         # "package://../x" would make the package folder D/.. an ancestor of D.
@@ -177,8 +193,7 @@ def _resolve(
             if package == folder and not _is_package(folder, name):
                 continue
             if candidate.is_file():
-                package_roots = [*roots, package]
-                return _inside(candidate, uri, urdf_path, package_roots), package_roots
+                return package, candidate
     raise MeshNotFoundError(
         uri, str(urdf_path), dirs, f"no package folder {name!r} holding {inner}"
     )

@@ -6,9 +6,12 @@ moves in the x–y plane). Nothing here is code per robot.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
+
+from kinframe.exceptions import KinframeError, RobotNotFoundError
 
 __all__ = [
     "BUNDLED",
@@ -44,7 +47,7 @@ class RobotSpec:
     description: str = ""
     source: str = ""
     frames: tuple[str, ...] = ()
-    locked_joints: tuple[str, ...] = field(default_factory=tuple)
+    locked_joints: tuple[str, ...] = ()
     task: str | None = None
 
 
@@ -151,7 +154,8 @@ EXAMPLE_ROBOT_DATA_KEEP: dict[str, tuple[str, ...]] = {"talos_legs": ("leg_",)}
 
 
 @lru_cache(maxsize=1)
-def _example_robot_data_loaders() -> dict[str, type]:
+def _example_robot_data_loaders() -> dict[str, Any]:
+    """example-robot-data's loader classes by robot name (their URDF paths as attributes)."""
     try:
         import example_robot_data
     except ImportError:
@@ -186,8 +190,6 @@ def example_robot_data_urdf(name: str) -> Path:
     Raises:
         RobotNotFoundError: ``name`` is not an example-robot-data robot kinframe loads.
     """
-    from kinframe.exceptions import KinframeError, RobotNotFoundError
-
     if name in example_robot_data_unloadable():
         raise KinframeError(f"cannot load {name!r}: {example_robot_data_unloadable()[name]}")
     loader = _example_robot_data_loaders().get(name)

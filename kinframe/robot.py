@@ -31,29 +31,18 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from kinframe import loading
 from kinframe._accel import finite_vector as _finite_vector
 from kinframe.chain import Chain
-from kinframe.exceptions import (
-    ConfigurationError,
-    FrameNotFoundError,
-    KinframeError,
-    RobotNotFoundError,
-)
+from kinframe.exceptions import ConfigurationError, FrameNotFoundError, KinframeError
 from kinframe.joints import Joint, JointSpace
-from kinframe.registry import (
-    BUNDLED,
-    EXAMPLE_ROBOT_DATA_FRAMES,
-    EXAMPLE_ROBOT_DATA_KEEP,
-    RobotSpec,
-    bundled_names,
-    example_robot_data_names,
-    example_robot_data_unloadable,
-    example_robot_data_urdf,
-    urdf_dir,
-)
-from kinframe.urdf import build_model
 
-__all__ = ["REFERENCES", "TASKS", "Robot", "load_robot"]
+# Loading by name lives in kinframe.loading; callers import these two from here too.
+from kinframe.loading import available_robot_names, load_robot
+from kinframe.registry import RobotSpec
+from kinframe.structure import end_effector_frame
+
+__all__ = ["REFERENCES", "TASKS", "Robot", "available_robot_names", "load_robot"]
 
 REFERENCES = {
     "world_aligned": pin.LOCAL_WORLD_ALIGNED,
@@ -88,7 +77,6 @@ class Robot:
         spec: registry data (default frame, planar flag); derived from the model if omitted.
         urdf_path: the URDF the model came from, if any (used to load visual geometry).
         package_dirs: folders used to resolve ``package://`` mesh URIs.
-        visual_model: a ready visual :class:`pinocchio.GeometryModel`, if already loaded.
     """
 
     def __init__(
@@ -99,14 +87,13 @@ class Robot:
         spec: RobotSpec | None = None,
         urdf_path: str | Path | None = None,
         package_dirs: Sequence[str | Path] = (),
-        visual_model: pin.GeometryModel | None = None,
     ) -> None:
         self.model = model
         self.data = model.createData()
         self.name = name or (spec.name if spec else model.name)
         self.urdf_path = Path(urdf_path) if urdf_path is not None else None
         self.package_dirs = [str(p) for p in package_dirs]
-        self._visual_model = visual_model
+        self._visual_model: pin.GeometryModel | None = None  # loaded on first use
         #: Joint kinds, value names and the conversions to and from ``q`` (the one home of
         #: these facts).
         self.joint_space = JointSpace(model, self.name)
@@ -114,18 +101,15 @@ class Robot:
         # q is the joint values (no unit pairs or quaternions to check): the hot path of fk
         # and jacobian needs only the finite check.
         self._plain_q = self.joint_space.identity
-        self._scalar_q = np.array(
-            [j.idx_q for j in self.joint_space.joints if j.kind in ("revolute", "prismatic")],
-            dtype=int,
-        )
         if spec is None:
-            spec = RobotSpec(self.name, _end_effector(model))
+            spec = RobotSpec(self.name, end_effector_frame(model))
         if spec.default_frame not in self._frame_ids:
             raise FrameNotFoundError(spec.default_frame, self.frame_names, where=self.name)
         self.spec = spec
         self._default_fid = self._frame_ids[spec.default_frame]
-        self._fids: dict[str | None, int] = {**self._frame_ids, None: self._default_fid}
-        self._qshape = (model.nq,)
+        # Frame lookups of the hot path: None is the default frame.
+        self._fids: dict[str | None, int] = {None: self._default_fid}
+        self._fids.update(self._frame_ids)
         #: Solvers that precompute per robot (closed-form IK, …) keep themselves here, keyed by
         #: (kind, frame), so they live and die with the robot.
         self.solver_cache: dict[tuple[str, str], object] = {}
@@ -145,116 +129,45 @@ class Robot:
         default_frame: str | None = None,
         planar: bool = False,
         package_dirs: Sequence[str | Path] = (),
-        name: str | None = None,
         floating_base: bool = False,
-        source: str = "",
     ) -> Robot:
-        """Load a URDF file. Raises :class:`URDFError` naming the file and the problem.
-
-        Args:
-            path: the URDF file.
-            default_frame: the end-effector frame (default: chosen from the model's structure,
-                see :func:`kinframe.structure.end_effector_frame`).
-            planar: the robot moves in the world x–y plane.
-            package_dirs: folders searched for ``package://`` meshes (besides the usual ones).
-            name: a name for messages (default: the URDF's robot name).
-            floating_base: put a free-flyer joint under the root link (legged and mobile
-                robots); the base is fixed otherwise.
-            source: a description of where the URDF came from, for ``kinframe info``.
-        """
-        path = Path(path)
-        notes: list[str] = []
-        model = build_model(path, floating_base=floating_base, notes=notes)
-        spec = RobotSpec(
-            name or model.name or path.stem,
-            default_frame or _end_effector(model),
-            planar,
-            source,
+        """Load a URDF file; the arguments are :func:`kinframe.loading.robot_from_urdf`'s.
+        Raises :class:`URDFError` naming the file and the problem."""
+        return loading.robot_from_urdf(
+            path,
+            default_frame=default_frame,
+            planar=planar,
+            package_dirs=package_dirs,
+            floating_base=floating_base,
         )
-        robot = cls(model, spec=spec, urdf_path=path, package_dirs=package_dirs)
-        robot.notes = tuple(notes)
-        return robot
 
     @classmethod
     def from_example_robot_data(
         cls, name: str, *, floating_base: bool = False, package_dirs: Sequence[str | Path] = ()
     ) -> Robot:
-        """Load a robot of example-robot-data (``"ur5"``, ``"panda"``, …) from its URDF.
-
-        The model is built from the same URDF file as :meth:`from_urdf` would (fixed base
-        unless ``floating_base``; mimic joints followed); visual geometry is loaded only when
-        something asks for it.
-        """
-        path = example_robot_data_urdf(name)
-        # Its meshes are package://example-robot-data/robots/…: the package folder's parent.
-        top = next((p for p in path.parents if p.name == "example-robot-data"), None)
-        dirs = [*package_dirs, *([str(top.parent)] if top is not None else [])]
-        robot = cls.from_urdf(
-            path,
-            default_frame=EXAMPLE_ROBOT_DATA_FRAMES.get(name),
-            name=name,
-            package_dirs=dirs,
-            floating_base=floating_base,
-            source=f"example-robot-data: {name}",
+        """Load a robot of example-robot-data (``"ur5"``, ``"panda"``, …) from its URDF
+        (:func:`kinframe.loading.robot_from_example_robot_data`)."""
+        return loading.robot_from_example_robot_data(
+            name, floating_base=floating_base, package_dirs=package_dirs
         )
-        keep = EXAMPLE_ROBOT_DATA_KEEP.get(name)
-        if keep:
-            held = [j.name for j in robot.joints if j.kind != "floating"]
-            robot = robot.locked([n for n in held if not n.startswith(keep)])
-            robot.retarget(_end_effector(robot.model))
-        return robot
 
     def copy(self) -> Robot:
         """An independent robot sharing nothing mutable (own Pinocchio data)."""
-        return Robot(
-            self.model.copy() if hasattr(self.model, "copy") else pin.Model(self.model),
+        robot = Robot(
+            self.model.copy(),
             spec=self.spec,
             urdf_path=self.urdf_path,
             package_dirs=self.package_dirs,
-            visual_model=self._visual_model,
         )
+        robot.visual_model = self._visual_model
+        return robot
 
     def locked(self, joints: Sequence[str], q_reference: np.ndarray | None = None) -> Robot:
         """A reduced robot with ``joints`` held at their value in ``q_reference`` (neutral).
 
         Mimic joints of a held joint are held with it. The default frame stays the same.
         """
-        names = list(dict.fromkeys(joints))
-        for name in names:
-            self.joint_space.joint(name)  # JointNotFoundError with close matches
-        held = set(names)
-        names += [
-            j.name for j in self.joint_space.joints if j.leader in held and j.name not in held
-        ]
-        ids = [self.model.getJointId(j) for j in names]
-        q_ref = self.neutral() if q_reference is None else self.check_q(q_reference)
-        visual = self._visual_model
-        model = None
-        if visual is not None:
-            try:
-                model, (visual,) = pin.buildReducedModel(self.model, [visual], ids, q_ref)
-            except ValueError:
-                # Pinocchio cannot reduce geometry whose link shares its name with a joint
-                # (so100's "gripper"): the reduced robot loads its visuals from the URDF.
-                visual = None
-        if model is None:
-            try:
-                model = pin.buildReducedModel(self.model, ids, q_ref)
-            except ValueError as exc:
-                raise ConfigurationError(
-                    f"{self.name}: cannot hold {', '.join(names)}: Pinocchio cannot reduce this "
-                    f"model ({str(exc).strip()}); leave the joints free"
-                ) from None
-        robot = Robot(
-            model,
-            spec=self.spec,
-            urdf_path=self.urdf_path,
-            package_dirs=self.package_dirs,
-            visual_model=visual,
-        )
-        robot.held_joints = (*self.held_joints, *names)
-        robot.notes = self.notes
-        return robot
+        return loading.locked_robot(self, joints, q_reference, self._visual_model)
 
     def retarget(self, default_frame: str) -> None:
         """Make ``default_frame`` the end-effector frame used when none is given."""
@@ -357,7 +270,7 @@ class Robot:
     @property
     def q_names(self) -> list[str]:
         """A label per configuration entry: the joint name (with ``[k]`` for multi-entry joints)."""
-        return _q_names(self.model)
+        return list(self.joint_space.q_names)
 
     def joint_types(self) -> list[str]:
         """Per joint of the model (mimic joints included, in model order): its kind, one of
@@ -393,11 +306,7 @@ class Robot:
         """The neutral configuration: zero for revolute and prismatic joints, clipped into
         their limits (a leg whose knee range excludes 0 starts at its nearest limit); zero
         angle for continuous joints; the identity pose for a floating base."""
-        q = pin.neutral(self.model)
-        if self._scalar_q.size:
-            i = self._scalar_q
-            q[i] = np.clip(q[i], self.model.lowerPositionLimit[i], self.model.upperPositionLimit[i])
-        return q
+        return self.joint_space.neutral()
 
     def random_configuration(self, rng: np.random.Generator | int | None = None) -> np.ndarray:
         """A uniformly random configuration within the joint limits.
@@ -405,34 +314,7 @@ class Robot:
         Infinite bounds (free-flyer translations, continuous joints) are sampled in [−1, 1] m or
         over the full turn.
         """
-        rng = np.random.default_rng(rng)
-        lo = np.where(np.isfinite(self.model.lowerPositionLimit), self.model.lowerPositionLimit, -1)
-        hi = np.where(np.isfinite(self.model.upperPositionLimit), self.model.upperPositionLimit, 1)
-        if self.nq == self.nv:
-            return rng.uniform(lo, hi)
-        # Joint values, then Pinocchio's q: unit pairs and quaternions stay on the manifold.
-        values = np.empty(self.n_values)
-        lower, upper = self.joint_space.value_bounds()
-        k = 0
-        for joint in self.joint_space.independent:
-            n = len(joint.value_names)
-            if joint.kind in ("floating", "spherical"):
-                quat = rng.normal(size=4)  # a uniform rotation
-                rotation = pin.Quaternion(quat / np.linalg.norm(quat)).matrix()
-                rpy = pin.rpy.matrixToRpy(rotation)
-                values[k : k + n] = rpy if n == 3 else np.r_[rng.uniform(-1, 1, 3), rpy]
-            elif joint.kind == "continuous":
-                values[k] = rng.uniform(-np.pi, np.pi)
-            elif joint.kind == "planar":
-                values[k : k + n] = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi)]
-            else:  # within the limits; [−1, 1] where the URDF gives none
-                low, high = lower[k : k + n], upper[k : k + n]
-                bounded = np.isfinite(low) & np.isfinite(high)
-                values[k : k + n] = rng.uniform(
-                    np.where(bounded, low, -1), np.where(bounded, high, 1)
-                )
-            k += n
-        return self.joint_space.to_q(values)
+        return self.joint_space.random_q(np.random.default_rng(rng))
 
     def check_q(self, q: Sequence[float] | np.ndarray) -> np.ndarray:
         """Validate a configuration and return it as a float array of size ``nq``.
@@ -445,7 +327,7 @@ class Robot:
         space = self.joint_space
         if not space.identity:
             try:
-                size = len(q)  # type: ignore[arg-type]
+                size = len(q)
             except TypeError:
                 size = -1
             if size == space.n_values:
@@ -460,16 +342,6 @@ class Robot:
                 )
         return space.check_q(q)
 
-    def _q(self, q: np.ndarray) -> np.ndarray:
-        """``q`` itself when it is an array of finite numbers, else :meth:`check_q` of it.
-
-        This is the hot path of :meth:`fk` and :meth:`jacobian` (one compiled check); a wrong
-        size is left to Pinocchio, whose size error the callers turn into :meth:`check_q`'s
-        clear message. Models with unit pairs or quaternions always go through
-        :meth:`check_q`.
-        """
-        return q if self._plain_q and _finite_vector(q) else self.check_q(q)
-
     def within_limits(self, q: np.ndarray, tol: float = 1e-9) -> bool:
         """True if ``q`` lies within the position limits (with tolerance ``tol``)."""
         q = self.check_q(q)
@@ -482,7 +354,7 @@ class Robot:
         """Human-readable list of the joints of ``q`` outside their limits."""
         q = self.check_q(q)
         lo, hi = self.model.lowerPositionLimit, self.model.upperPositionLimit
-        names = _q_names(self.model)
+        names = self.joint_space.q_names
         return [
             f"{names[i]}={q[i]:.6g} not in [{lo[i]:.6g}, {hi[i]:.6g}]"
             for i in range(self.nq)
@@ -495,16 +367,10 @@ class Robot:
         return np.clip(q, self.model.lowerPositionLimit, self.model.upperPositionLimit)
 
     # -- kinematics -----------------------------------------------------------------------------
-    def _fid(self, frame: str | None) -> int:
-        if frame is None:
-            return self._default_fid
-        fid = self._frame_ids.get(frame)
-        return self.frame_id(frame) if fid is None else fid
-
     def placement(self, q: np.ndarray, frame: str | None = None) -> pin.SE3:
         """Pose of ``frame`` in the world frame as :class:`pinocchio.SE3` (a copy)."""
         self.fk(q, frame)
-        return self.data.oMf[self._fid(frame)].copy()
+        return self.data.oMf[self.frame_id(frame)].copy()
 
     def fk(self, q: np.ndarray, frame: str | None = None) -> np.ndarray:
         """Forward kinematics: ``T_world_frame`` (4×4) of ``frame`` at configuration ``q``."""
@@ -555,7 +421,9 @@ class Robot:
             J = J.reshape(6, self.model.nv)
         return J
 
-    def task_jacobian(self, q: np.ndarray, frame: str | None = None, task: str = "full"):
+    def task_jacobian(
+        self, q: np.ndarray, frame: str | None = None, task: str = "full"
+    ) -> np.ndarray:
         """Rows of the world-aligned Jacobian for a task space (see :data:`TASKS`).
 
         ``"planar"`` is the chapter's 2×n Jacobian [ẋ, ẏ] (Eq. 3.21), ``"planar_pose"`` the 3×n
@@ -598,22 +466,17 @@ class Robot:
                 )
         return self._visual_model
 
+    @visual_model.setter
+    def visual_model(self, visual: pin.GeometryModel | None) -> None:
+        """Geometry already built for this model (``None``: load it from the URDF on first
+        use)."""
+        self._visual_model = visual
+
     def __repr__(self) -> str:
         return (
             f"Robot({self.name!r}, nq={self.nq}, nv={self.nv}, "
             f"default_frame={self.default_frame!r})"
         )
-
-
-def _q_names(model: pin.Model) -> list[str]:
-    """A label per configuration entry (joint name, with an index for multi-entry joints)."""
-    names = []
-    for joint, jname in zip(list(model.joints)[1:], list(model.names)[1:], strict=True):
-        if joint.nq == 1:
-            names.append(jname)
-        else:
-            names.extend(f"{jname}[{k}]" for k in range(joint.nq))
-    return names
 
 
 #: Which frame a name means when several share it: a link's frame before a joint's.
@@ -629,62 +492,3 @@ def _frame_ids(model: pin.Model) -> dict[str, int]:
         if known is None or rank >= _FRAME_PRIORITY.get(model.frames[known].type, 0):
             ids[frame.name] = i
     return ids
-
-
-def _end_effector(model: pin.Model) -> str:
-    """The end-effector frame chosen from the model's structure."""
-    from kinframe.structure import end_effector_frame
-
-    return end_effector_frame(model)
-
-
-def available_robot_names() -> list[str]:
-    """Bundled names followed by example-robot-data names."""
-    return bundled_names() + list(example_robot_data_names())
-
-
-def load_robot(
-    name: str | Path,
-    *,
-    locked_joints: Sequence[str] | None = None,
-    floating_base: bool = False,
-    package_dirs: Sequence[str | Path] = (),
-) -> Robot:
-    """Load a robot by bundled name, URDF path, or example-robot-data name.
-
-    The same URDF gives the same model whichever way it is named: the base is fixed unless
-    ``floating_base`` is set, and mimic joints follow their leader.
-
-    Args:
-        name: ``"planar_2r"`` (a bundled chapter robot), ``"path/to/robot.urdf"``, or an
-            example-robot-data name such as ``"ur5"`` or ``"panda"``.
-        locked_joints: joints to hold at their neutral value (``None``: the spec's, e.g. none
-            for the chapter robots; ``()``: none).
-        floating_base: a free-flyer joint under the root link (6 joint values
-            ``root_joint.x`` … ``root_joint.yaw``).
-        package_dirs: extra folders searched for ``package://`` meshes.
-
-    Raises:
-        RobotNotFoundError: the name is none of the above (the message lists the names).
-        URDFError: the URDF file is missing or malformed.
-    """
-    text = str(name)
-    if text in BUNDLED:
-        spec = BUNDLED[text]
-        path = urdf_dir() / f"{text}.urdf"
-        robot = Robot(
-            build_model(path, floating_base=floating_base),
-            spec=spec,
-            urdf_path=path,
-            package_dirs=package_dirs,
-        )
-    elif text.endswith((".urdf", ".xml")) or Path(text).is_file() or "/" in text:
-        robot = Robot.from_urdf(text, floating_base=floating_base, package_dirs=package_dirs)
-    elif text in example_robot_data_names() or text in example_robot_data_unloadable():
-        robot = Robot.from_example_robot_data(
-            text, floating_base=floating_base, package_dirs=package_dirs
-        )
-    else:
-        raise RobotNotFoundError(text, available_robot_names())
-    locks = robot.spec.locked_joints if locked_joints is None else tuple(locked_joints)
-    return robot.locked(locks) if locks else robot

@@ -40,11 +40,13 @@ import numpy as np
 import pinocchio as pin
 
 from kinframe.exceptions import KinframeError
+from kinframe.joints import joint_kind
 
 __all__ = ["end_effector_frame", "gripper_joints", "tool_frame_candidates"]
 
-# Root joints that place the whole robot in the world: shared by every chain, so not counted.
-_BASE_JOINTS = frozenset({"JointModelFreeFlyer", "JointModelPlanar", "JointModelTranslation"})
+# Kinds of root joint that place the whole robot in the world: shared by every chain, so not
+# counted.
+_BASE_KINDS = frozenset({"floating", "planar", "translation"})
 
 # A branch at most this long is short enough to be a gripper finger whatever its name.
 _SHORT_BRANCH = 2
@@ -185,122 +187,179 @@ class _Structure:
     frame_children: tuple[tuple[int, ...], ...]
 
 
-def _analyse(model: pin.Model) -> _Structure:
-    njoints, nframes = model.njoints, len(model.frames)
-    frames = list(model.frames)
-    parents = [int(p) for p in model.parents]
-    children: list[list[int]] = [[] for _ in range(njoints)]
-    for j in range(1, njoints):
-        children[parents[j]].append(j)
-    is_base = [
-        j > 0 and parents[j] == 0 and model.joints[j].shortname() in _BASE_JOINTS
-        for j in range(njoints)
-    ]
-    # Pinocchio numbers every joint after its parent: one pass down, one pass up.
-    depth = [0] * njoints
-    for j in range(1, njoints):
-        depth[j] = depth[parents[j]] + (0 if is_base[j] else 1)
-    deepest = depth.copy()  # length from the root of the longest chain through each joint
-    for j in range(njoints - 1, 0, -1):
-        deepest[parents[j]] = max(deepest[parents[j]], deepest[j])
+@dataclass(frozen=True)
+class _JointTree:
+    """The joints of a model as a tree (indices are Pinocchio's; 0 is the universe)."""
 
-    frame_parent = [int(f.parentFrame) if 0 <= f.parentFrame < nframes else 0 for f in frames]
-    frame_parent[0] = 0
-    frame_children: list[list[int]] = [[] for _ in range(nframes)]
-    for f in range(1, nframes):
-        if frame_parent[f] != f:
-            frame_children[frame_parent[f]].append(f)
-    joint_frame = {f.parentJoint: i for i, f in enumerate(frames) if f.type == pin.FrameType.JOINT}
+    parents: list[int]
+    children: list[list[int]]
+    is_base: list[bool]  # a root joint that places the whole robot (floating, planar base)
+    depth: list[int]  # moving joints from the root, floating base excluded
+    deepest: list[int]  # length from the root of the longest chain through each joint
 
-    def joint_words(j: int) -> tuple[str, ...]:
-        # The joint's name and that of the link it moves (the body right below its frame).
-        words = _name_words(model.names[j])
-        for f in frame_children[joint_frame[j]] if j in joint_frame else ():
-            if frames[f].type == pin.FrameType.BODY:
-                return (*words, *_name_words(frames[f].name))
-        return words
+    @classmethod
+    def of(cls, model: pin.Model) -> _JointTree:
+        njoints = model.njoints
+        parents = [int(p) for p in model.parents]
+        children: list[list[int]] = [[] for _ in range(njoints)]
+        for j in range(1, njoints):
+            children[parents[j]].append(j)
+        is_base = [
+            j > 0 and parents[j] == 0 and joint_kind(model.joints[j]) in _BASE_KINDS
+            for j in range(njoints)
+        ]
+        # Pinocchio numbers every joint after its parent: one pass down, one pass up.
+        depth = [0] * njoints
+        for j in range(1, njoints):
+            depth[j] = depth[parents[j]] + (0 if is_base[j] else 1)
+        deepest = depth.copy()
+        for j in range(njoints - 1, 0, -1):
+            deepest[parents[j]] = max(deepest[parents[j]], deepest[j])
+        return cls(parents, children, is_base, depth, deepest)
 
-    def subtree(j: int) -> list[int]:
+    def subtree(self, j: int) -> list[int]:
+        """``j`` and every joint below it (``j`` first)."""
         out, stack = [], [j]
         while stack:
             out.append(stack.pop())
-            stack.extend(children[out[-1]])
+            stack.extend(self.children[out[-1]])
         return out
 
-    # A finger's own joint: named like a finger part, or moving a link named like one ("gripper"
-    # alone names the hand that a wrist joint turns, not a finger).
-    finger_part = [
-        j > 0 and bool(_FINGER_PART_WORDS.intersection(joint_words(j))) for j in range(njoints)
-    ]
-    says_gripper = [
-        finger_part[j] or bool(_GRIPPER_WORDS.intersection(_name_words(model.names[j])))
-        for j in range(njoints)
-    ]
-    says_hand_finger = [
-        finger_part[j] or bool(_HAND_FINGER_WORDS.intersection(_name_words(model.names[j])))
-        for j in range(njoints)
-    ]
 
+@dataclass(frozen=True)
+class _FrameTree:
+    """The frames of a model as a tree, and the frame of each joint."""
+
+    parent: list[int]  # parent frame id of each frame (the universe frame: itself)
+    children: list[list[int]]
+    of_joint: dict[int, int]  # joint id → id of its JOINT frame
+
+    @classmethod
+    def of(cls, model: pin.Model) -> _FrameTree:
+        frames = list(model.frames)
+        nframes = len(frames)
+        parent = [int(f.parentFrame) if 0 <= f.parentFrame < nframes else 0 for f in frames]
+        parent[0] = 0
+        children: list[list[int]] = [[] for _ in range(nframes)]
+        for f in range(1, nframes):
+            if parent[f] != f:
+                children[parent[f]].append(f)
+        of_joint = {f.parentJoint: i for i, f in enumerate(frames) if f.type == pin.FrameType.JOINT}
+        return cls(parent, children, of_joint)
+
+
+@dataclass(frozen=True)
+class _JointNames:
+    """What each joint's name says (per joint id)."""
+
+    finger_part: list[bool]  # a finger's own joint
+    gripper: list[bool]  # a gripper's moving joint
+    hand_finger: list[bool]  # a finger of a hand (read only on two or more sibling branches)
+
+    @classmethod
+    def of(cls, model: pin.Model, frames: _FrameTree) -> _JointNames:
+        def words(j: int) -> tuple[str, ...]:
+            # The joint's name and that of the link it moves (the body right below its frame).
+            own = _name_words(model.names[j])
+            for f in frames.children[frames.of_joint[j]] if j in frames.of_joint else ():
+                if model.frames[f].type == pin.FrameType.BODY:
+                    return (*own, *_name_words(model.frames[f].name))
+            return own
+
+        joints = range(model.njoints)
+        # A finger's own joint: named like a finger part, or moving a link named like one
+        # ("gripper" alone names the hand that a wrist joint turns, not a finger).
+        finger_part = [j > 0 and bool(_FINGER_PART_WORDS.intersection(words(j))) for j in joints]
+        named = [_name_words(model.names[j]) for j in joints]
+        return cls(
+            finger_part,
+            [finger_part[j] or bool(_GRIPPER_WORDS.intersection(named[j])) for j in joints],
+            [finger_part[j] or bool(_HAND_FINGER_WORDS.intersection(named[j])) for j in joints],
+        )
+
+
+def _analyse(model: pin.Model) -> _Structure:
+    joints = _JointTree.of(model)
+    frames = _FrameTree.of(model)
+    fingers, hand_frames = _hands(joints, _JointNames.of(model, frames), frames)
+    tips = tuple(
+        j
+        for j in range(model.njoints)
+        if j not in fingers and all(c in fingers for c in joints.children[j])
+    )
+    return _Structure(
+        tuple(joints.depth),
+        frozenset(fingers),
+        hand_frames,
+        tips,
+        _sensor_frames(model, frames),
+        tuple(frames.parent),
+        tuple(tuple(c) for c in frames.children),
+    )
+
+
+def _hands(
+    joints: _JointTree, names: _JointNames, frames: _FrameTree
+) -> tuple[set[int], dict[int, int]]:
+    """The joints of gripper fingers, and for each hand joint the frame its fingers branch
+    from."""
     fingers: set[int] = set()
     hand_frames: dict[int, int] = {}
     # Top-down, so that a hand is the highest joint that qualifies and its fingers are not
     # searched again.
-    for j in range(njoints):
-        branches = [c for c in children[j] if not is_base[c]]
-        if j in fingers or not branches or depth[j] == 0 or finger_part[j]:
+    for j in range(len(joints.parents)):
+        members = None if j in fingers else _finger_branches(joints, names, j)
+        if members is None:
             continue
-        lengths = [deepest[c] - depth[j] for c in branches]
-        if max(lengths) >= depth[j]:  # as long as the chain that carries it: an arm
-            continue
-        members = [subtree(c) for c in branches]
-        if len(branches) >= 2:
-            is_hand = all(
-                n <= _SHORT_BRANCH or all(says_hand_finger[k] for k in m)
-                for n, m in zip(lengths, members, strict=True)
-            )
-        else:
-            # One finger alone: a short unbranched chain of gripper joints (a wrist that
-            # carries a two-finger gripper is the branch's root, not a finger).
-            (m,) = members
-            is_hand = (
-                lengths[0] <= _SHORT_BRANCH
-                and all(len(children[k]) <= 1 for k in m)
-                and all(says_gripper[k] for k in m)
-            )
-        if is_hand:
-            for m in members:
-                fingers.update(m)
-            roots = [frame_parent[joint_frame[c]] for c in branches if c in joint_frame]
-            if roots:
-                hand_frames[j] = _common_ancestor(frame_parent, roots)
+        for m in members:
+            fingers.update(m)
+        roots = [frames.parent[frames.of_joint[m[0]]] for m in members if m[0] in frames.of_joint]
+        if roots:
+            hand_frames[j] = _common_ancestor(frames.parent, roots)
+    return fingers, hand_frames
 
-    tips = tuple(
-        j for j in range(njoints) if j not in fingers and all(c in fingers for c in children[j])
-    )
 
-    # A frame is a sensor when its name says so and no joint hangs below it.
-    has_joint_below = [f.type == pin.FrameType.JOINT for f in frames]
-    for f in reversed(_frames_top_down(frame_children)):
+def _finger_branches(joints: _JointTree, names: _JointNames, j: int) -> list[list[int]] | None:
+    """The joints of each finger branch when joint ``j`` is a hand, else None."""
+    branches = [c for c in joints.children[j] if not joints.is_base[c]]
+    if not branches or joints.depth[j] == 0 or names.finger_part[j]:
+        return None
+    lengths = [joints.deepest[c] - joints.depth[j] for c in branches]
+    if max(lengths) >= joints.depth[j]:  # as long as the chain that carries it: an arm
+        return None
+    members = [joints.subtree(c) for c in branches]
+    if len(branches) >= 2:
+        is_hand = all(
+            n <= _SHORT_BRANCH or all(names.hand_finger[k] for k in m)
+            for n, m in zip(lengths, members, strict=True)
+        )
+    else:
+        # One finger alone: a short unbranched chain of gripper joints (a wrist that carries a
+        # two-finger gripper is the branch's root, not a finger).
+        (m,) = members
+        is_hand = (
+            lengths[0] <= _SHORT_BRANCH
+            and all(len(joints.children[k]) <= 1 for k in m)
+            and all(names.gripper[k] for k in m)
+        )
+    return members if is_hand else None
+
+
+def _sensor_frames(model: pin.Model, frames: _FrameTree) -> frozenset[int]:
+    """The frames whose name says sensor and below which no joint hangs."""
+    has_joint_below = [f.type == pin.FrameType.JOINT for f in model.frames]
+    for f in reversed(_frames_top_down(frames.children)):
         if has_joint_below[f] and f != 0:
-            has_joint_below[frame_parent[f]] = True
-    sensors = frozenset(
+            has_joint_below[frames.parent[f]] = True
+    return frozenset(
         f
-        for f in range(nframes)
+        for f, frame in enumerate(model.frames)
         if not has_joint_below[f]
-        and (frames[f].type == pin.FrameType.SENSOR or _says_sensor(frames[f].name))
-    )
-    return _Structure(
-        tuple(depth),
-        frozenset(fingers),
-        hand_frames,
-        tips,
-        sensors,
-        tuple(frame_parent),
-        tuple(tuple(c) for c in frame_children),
+        and (frame.type == pin.FrameType.SENSOR or _says_sensor(frame.name))
     )
 
 
-def _frames_top_down(frame_children: list[list[int]]) -> list[int]:
+def _frames_top_down(frame_children: Sequence[Sequence[int]]) -> list[int]:
     order, stack = [], [0]
     while stack:
         order.append(stack.pop())

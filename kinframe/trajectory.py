@@ -69,8 +69,9 @@ class Trajectory:
             if arr.shape[0] != n:
                 raise TrajectoryError(f"metric {key!r} has {arr.shape[0]} samples, t has {n}")
             metrics[str(key)] = arr
-        for name, arr in (("t", t), ("q", q), ("x", x), ("x_des", x_des), ("metrics", metrics)):
+        for name, arr in (("t", t), ("q", q), ("x", x), ("x_des", x_des)):
             object.__setattr__(self, name, arr)
+        object.__setattr__(self, "metrics", metrics)
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -113,7 +114,10 @@ class Trajectory:
                     if k.startswith(_METRIC_PREFIX)
                 }
                 return cls(
-                    *(data[k] for k in _ARRAYS),
+                    t=data["t"],
+                    q=data["q"],
+                    x=data["x"],
+                    x_des=data["x_des"],
                     metrics=metrics,
                     robot_name=str(data["robot_name"]),
                     frame=str(data["frame"]),

@@ -102,7 +102,9 @@ def trans(axis: str | Sequence[float], d: float | None = None) -> np.ndarray:
     return T
 
 
-def transform(rotation: np.ndarray | None = None, translation: Sequence[float] | None = None):
+def transform(
+    rotation: np.ndarray | None = None, translation: Sequence[float] | None = None
+) -> np.ndarray:
     """Build a 4×4 transform from a 3×3 rotation and a translation [m]."""
     T = np.eye(4)
     if rotation is not None:

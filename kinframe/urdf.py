@@ -14,6 +14,7 @@ import re
 import sys
 import tempfile
 import xml.etree.ElementTree as ET
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import pinocchio as pin
@@ -40,11 +41,10 @@ def build_model(
     root = (pin.JointModelFreeFlyer(),) if floating_base else ()
     with _captured_stderr() as messages:
         try:
-            model = pin.buildModelFromUrdf(str(path), *root, mimic=True)
-            error = None
+            model, error = pin.buildModelFromUrdf(str(path), *root, mimic=True), ""
         except (ValueError, RuntimeError) as exc:
             model, error = None, str(exc).strip() or type(exc).__name__
-        if model is None and "mimic" in (error or ""):
+        if model is None and "mimic" in error:
             # Pinocchio builds a mimic joint only after its leader in the tree; otherwise the
             # URDF still loads with the mimic joints as independent joints: say so.
             model = pin.buildModelFromUrdf(str(path), *root)
@@ -187,6 +187,11 @@ def _check_urdf_xml(path: Path) -> None:
     _check_urdf_limit(path, "KINFRAME_MAX_JOINTS", moving)
     _check_urdf_limit(path, "KINFRAME_MAX_LINKS", len(root.findall("link")))
     _check_urdf_limit(path, "KINFRAME_MAX_DEPTH", _chain_depth(root))
+    _check_axes(path, root)
+
+
+def _check_axes(path: Path, root: ET.Element) -> None:
+    """Refuse a moving joint whose axis is not 3 numbers or is the zero vector."""
     for joint in root.iter("joint"):
         if joint.get("type") not in ("revolute", "continuous", "prismatic"):
             continue
@@ -219,7 +224,7 @@ def _declare_prefixes(text: str) -> str:
 
 
 @contextlib.contextmanager
-def _captured_stderr():
+def _captured_stderr() -> Iterator[Callable[[], list[str]]]:
     """Capture what C++ code writes to file descriptor 2 (urdfdom's parse errors).
 
     Yields a function returning the captured lines once the block has ended.

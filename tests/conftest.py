@@ -8,6 +8,7 @@ import struct
 import sys
 from functools import cache
 from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 import pytest
@@ -26,9 +27,16 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "kinframe"))
 
 
 @cache
-def cached_robot(name: str, locked: tuple[str, ...] = ()) -> Robot:
-    """One Robot per (name, locked joints) for the whole session."""
-    return load_robot(name, locked_joints=locked)
+def cached_robot(name: str, locked: tuple[str, ...] = (), floating_base: bool = False) -> Robot:
+    """One Robot per (name, locked joints, floating base) for the whole session."""
+    return load_robot(name, locked_joints=locked, floating_base=floating_base)
+
+
+@pytest.fixture(scope="session")
+def robot_named():
+    """``robot_named(name, locked=(), floating_base=False)``: the session's robot (for tests
+    parametrised by robot name)."""
+    return cached_robot
 
 
 BUNDLED_NAMES = [
@@ -103,11 +111,12 @@ def finger_optimum() -> tuple[float, float]:
     return p_of(*centre), float(np.linalg.norm(finger.fk(q)[:2, 3]))
 
 
-def _corpus_module():
-    """tests/_corpus.py, loaded once (the suite imports test files by path, not as a package)."""
-    name = "kinframe_test_corpus"
+def _helper_module(stem: str) -> ModuleType:
+    """tests/_STEM.py, loaded once (the suite imports test files by path, not as a package)."""
+    name = f"kinframe_test{stem}"
     if name not in sys.modules:
-        spec = importlib.util.spec_from_file_location(name, Path(__file__).with_name("_corpus.py"))
+        spec = importlib.util.spec_from_file_location(name, Path(__file__).with_name(f"{stem}.py"))
+        assert spec is not None and spec.loader is not None
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module  # dataclasses look their module up there
         spec.loader.exec_module(module)
@@ -117,14 +126,21 @@ def _corpus_module():
 def pytest_generate_tests(metafunc):
     """A test that takes ``corpus_case`` runs once per robot of the corpus (tests/_corpus.py)."""
     if "corpus_case" in metafunc.fixturenames:
-        corpus = _corpus_module()
+        corpus = _helper_module("_corpus")
         metafunc.parametrize("corpus_case", corpus.CORPUS, ids=corpus.IDS)
 
 
 @pytest.fixture(scope="session")
-def corpus():
+def corpus() -> ModuleType:
     """The corpus module: ``CORPUS`` (every robot the corpus tests run on) and ``Case``."""
-    return _corpus_module()
+    return _helper_module("_corpus")
+
+
+@pytest.fixture(scope="session")
+def jacobian_check() -> ModuleType:
+    """tests/_jacobian.py: Jacobians against finite differences of their error
+    (``check_jacobian_finite_diff``, ``check_task_jacobian``, ``check_frame_jacobian``)."""
+    return _helper_module("_jacobian")
 
 
 def _write_cube_stl(path: Path, half: float) -> Path:

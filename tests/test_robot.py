@@ -1,4 +1,5 @@
-"""Robot: loading, FK and Jacobians against the chapter's closed forms and finite differences."""
+"""Robot: loading, FK and Jacobians against the chapter's closed forms (finite differences:
+tests/test_jacobians.py)."""
 
 import numpy as np
 import pinocchio as pin
@@ -103,29 +104,6 @@ def test_compound_frames_has_no_joints_and_gives_figure_3_4(rng):
     np.testing.assert_allclose(T[:3, 3], [1, 1, 1], atol=1e-12)
     np.testing.assert_allclose((T @ [1, 0, 0, 1])[:3], [1 + np.sqrt(0.5), 1, 1 + np.sqrt(0.5)])
     np.testing.assert_allclose(robot.fk([], "frame_2")[:3, 3], [1, 1, 0], atol=1e-12)
-
-
-def _fd_jacobian(robot, q, frame, eps=1e-6):
-    """World-aligned Jacobian by central differences of Pinocchio FK."""
-    J = np.zeros((6, robot.nv))
-    for k in range(robot.nv):
-        dq = np.zeros(robot.nv)
-        dq[k] = eps
-        Tp = robot.fk(pin.integrate(robot.model, q, dq), frame).copy()
-        Tm = robot.fk(pin.integrate(robot.model, q, -dq), frame).copy()
-        J[:3, k] = (Tp[:3, 3] - Tm[:3, 3]) / (2 * eps)
-        J[3:, k] = pin.log3(Tp[:3, :3] @ Tm[:3, :3].T) / (2 * eps)
-    return J
-
-
-def test_jacobians_of_every_bundled_robot_match_finite_differences(bundled_robot, rng):
-    robot = bundled_robot
-    frames = [robot.default_frame, *robot.spec.frames]
-    for _ in range(10):
-        q = robot.random_configuration(rng)
-        for frame in frames:
-            J = robot.jacobian(q, frame)
-            np.testing.assert_allclose(J, _fd_jacobian(robot, q, frame), atol=1e-7)
 
 
 def test_jacobian_references_are_consistent(ur5, rng):

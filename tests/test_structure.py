@@ -8,12 +8,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from example_robot_data.robots_loader import ROBOTS  # a dependency of kinframe: never skipped
+from example_robot_data.utils import getModelPath
 
 from kinframe.exceptions import KinframeError
 from kinframe.registry import urdf_dir
 from kinframe.structure import end_effector_frame, gripper_joints, tool_frame_candidates
-
-example_robot_data = pytest.importorskip("example_robot_data")
 
 # Words no default tool frame may carry (the last frames that the old default picked among them).
 SENSOR_WORDS = ("sonar", "radar", "imu", "laser", "lidar", "camera", "rgbd", "optical", "depth")
@@ -21,9 +21,6 @@ SENSOR_WORDS = ("sonar", "radar", "imu", "laser", "lidar", "camera", "rgbd", "op
 
 def _erd_urdfs() -> dict[str, tuple[Path, bool]]:
     """URDF path and free-flyer flag of every example-robot-data robot, without loading it."""
-    from example_robot_data.robots_loader import ROBOTS
-    from example_robot_data.utils import getModelPath
-
     out = {}
     for name, loader in sorted(ROBOTS.items()):
         if not loader.urdf_filename:  # cassie is an SDF model

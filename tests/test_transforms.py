@@ -144,6 +144,45 @@ def test_composition_matches_pinocchio_se3(a, b, c, x, y, z):
     np.testing.assert_allclose(inverse(T) @ T, np.eye(4), atol=1e-9)
 
 
+@st.composite
+def rigid_transforms(draw) -> np.ndarray:
+    """A transform built from kinframe's constructors: a translation, a rotation about a drawn
+    axis, then the three elementary rotations."""
+    axis = draw(st.tuples(coords, coords, coords).filter(lambda v: np.linalg.norm(v) > 1e-3))
+    offset = [draw(coords), draw(coords), draw(coords)]
+    a, b, c, d = (draw(angles) for _ in range(4))
+    return compose(trans(offset), rot(axis, a), rotx(b), roty(c), rotz(d))
+
+
+def _close(A: np.ndarray, B: np.ndarray) -> bool:
+    return np.allclose(A, B, rtol=0, atol=1e-9)
+
+
+IDENTITY = np.eye(4)
+# The group axioms of SE(3) for compose (the product) and inverse, on transforms A, B, C.
+GROUP_AXIOMS = {
+    "closure": lambda A, B, C: is_transform(compose(A, B)) and is_transform(inverse(A)),
+    "associativity": lambda A, B, C: _close(compose(compose(A, B), C), compose(A, compose(B, C))),
+    "identity": lambda A, B, C: (
+        _close(compose(A, IDENTITY), A)
+        and _close(compose(IDENTITY, A), A)
+        and _close(trans([0, 0, 0]), IDENTITY)
+        and _close(rot(np.asarray(C[:3, 0]), 0.0), IDENTITY)
+    ),
+    "inverse": lambda A, B, C: (
+        _close(compose(A, inverse(A)), IDENTITY)
+        and _close(compose(inverse(A), A), IDENTITY)
+        and _close(inverse(compose(A, B)), compose(inverse(B), inverse(A)))
+    ),
+}
+
+
+@pytest.mark.parametrize("axiom", list(GROUP_AXIOMS))
+@given(A=rigid_transforms(), B=rigid_transforms(), C=rigid_transforms())
+def test_transforms_satisfy_the_group_axioms(axiom, A, B, C):
+    assert GROUP_AXIOMS[axiom](A, B, C)
+
+
 def test_bad_inputs_are_named():
     with pytest.raises(TransformError, match="4×4"):
         as_transform(np.eye(3))
