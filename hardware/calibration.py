@@ -38,6 +38,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -366,7 +367,7 @@ def default_calibration() -> Calibration:
 
 
 def load_calibration(path: str | os.PathLike, base: Calibration | None = None) -> Calibration:
-    """Read a calibration file (``.json``, or ``.toml`` on Python ≥ 3.11) and validate it.
+    """Read a calibration file (``.json`` or ``.toml``) and validate it.
 
     Raises:
         CalibrationError: the file is missing, unreadable, or holds an invalid value (the
@@ -379,10 +380,10 @@ def load_calibration(path: str | os.PathLike, base: Calibration | None = None) -
     except OSError as exc:
         raise CalibrationError(f"cannot read the file ({exc.strerror})", source) from None
     if path.suffix.lower() == ".toml":
-        try:
+        if sys.version_info >= (3, 11):
             import tomllib
-        except ImportError:  # pragma: no cover - Python 3.10
-            raise CalibrationError("TOML needs Python 3.11 or newer; use JSON", source) from None
+        else:  # the same parser, as a package (a dependency of the hardware extra there)
+            import tomli as tomllib
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:

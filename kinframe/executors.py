@@ -20,6 +20,7 @@ seed, the sample count and the chunk size (:func:`chunk_sizes`), never on the ex
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import multiprocessing
 import os
 import socket
@@ -363,7 +364,7 @@ def _check_scheduler(address: str) -> None:
         # read as a frame length).
         detail = (
             f"no answer from a Dask scheduler within {SCHEDULER_CONNECT_TIMEOUT:g} s"
-            if isinstance(exc, TimeoutError)
+            if isinstance(exc, _TIMEOUTS)
             else f"the server there does not speak the Dask protocol ({type(exc).__name__})"
         )
         raise SchedulerConnectionError(
@@ -374,6 +375,10 @@ def _check_scheduler(address: str) -> None:
         raise SchedulerConnectionError(
             address, f"a Dask {kind or 'server'} answers there, not a scheduler"
         )
+
+
+# Before Python 3.11, asyncio's and concurrent.futures' TimeoutError are not the built-in one.
+_TIMEOUTS = (TimeoutError, asyncio.TimeoutError, concurrent.futures.TimeoutError)
 
 
 def _check_tcp(address: str) -> None:
