@@ -155,11 +155,12 @@ EXAMPLE_ROBOT_DATA_KEEP: dict[str, tuple[str, ...]] = {"talos_legs": ("leg_",)}
 
 @lru_cache(maxsize=1)
 def _example_robot_data_loaders() -> dict[str, Any]:
-    """example-robot-data's loader classes by robot name (their URDF paths as attributes)."""
-    try:
-        import example_robot_data
-    except ImportError:
-        return {}
+    """example-robot-data's loader classes by robot name (their URDF paths as attributes).
+
+    example-robot-data-loaders is a dependency: without it the installation is broken, and the
+    ImportError says so instead of the robots silently going missing."""
+    import example_robot_data
+
     return dict(example_robot_data.ROBOTS)
 
 
