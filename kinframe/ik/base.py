@@ -106,7 +106,9 @@ class Target:
         return self.rotation is not None
 
 
-@dataclass(frozen=True, slots=True)
+# Not frozen: a frozen dataclass sets each of its 14 fields through object.__setattr__, which
+# is most of the cost of building a result on the closed-form hot path; solvers build it once.
+@dataclass(slots=True)
 class IKResult:
     """What an IK solver found.
 
