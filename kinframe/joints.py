@@ -313,7 +313,12 @@ class JointSpace:
     # -- configurations -------------------------------------------------------------------------
     def neutral(self) -> np.ndarray:
         """Pinocchio's neutral ``q`` with each revolute and prismatic entry clipped into its
-        limits (a knee whose range excludes 0 starts at its nearest limit)."""
+        limits (a knee whose range excludes 0 starts at its nearest limit). A new array."""
+        return self._neutral.copy()
+
+    @cached_property
+    def _neutral(self) -> np.ndarray:
+        # Built once: closed-form solvers ask for it on every call without a reference posture.
         q = pin.neutral(self.model)
         i = self._scalar_q
         if i.size:
