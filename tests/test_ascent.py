@@ -30,18 +30,7 @@ from kinframe.metrics import manipulability_gradient
 from kinframe.redundancy import project_onto_task
 from kinframe.refinement import SelfMotionProblem
 from kinframe.tasks import HeldTask
-
-PANDA_Q0 = np.array(
-    [
-        -2.1522871030335962,
-        -0.0025459681811306201,
-        0.58814238308430733,
-        -2.9856755968674227,
-        -2.0401275103074736,
-        3.4818555565605931,
-        -2.4892409294168911,
-    ]
-)
+from tests._recorded import PANDA_Q0
 
 
 # -- numeric IK ---------------------------------------------------------------------------------

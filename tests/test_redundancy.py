@@ -17,6 +17,7 @@ from kinframe.redundancy import (
     trace_self_motion,
 )
 from kinframe.tasks import TaskError
+from tests._recorded import PANDA_Q0
 
 LENGTHS_3R = (1.0, 0.8, 0.6)  # planar_3r.urdf
 
@@ -159,17 +160,6 @@ def test_ascend_self_motion_reaches_a_stationary_maximum(planar_3r):
 # -- the shared null-space ascent: the same answers as the ascent it replaced ----------------
 # Recorded with ascend_self_motion as it was before kinframe.ascent was its home (the ascent
 # itself, and its other callers, are tested in tests/test_ascent.py).
-PANDA_Q0 = np.array(
-    [
-        -2.1522871030335962,
-        -0.0025459681811306201,
-        0.58814238308430733,
-        -2.9856755968674227,
-        -2.0401275103074736,
-        3.4818555565605931,
-        -2.4892409294168911,
-    ]
-)
 
 
 def _manipulability_of(robot, frame, task):
