@@ -11,7 +11,6 @@ from types import MappingProxyType
 import numpy as np
 import pinocchio as pin
 
-from kinframe.cli._format import add_json_flag
 from kinframe.cli.format import (
     fmt_matrix,
     fmt_values,
@@ -21,6 +20,7 @@ from kinframe.cli.format import (
     print_json,
 )
 from kinframe.cli.robot_options import (
+    add_json_flag,
     add_model_options,
     add_robot_argument,
     add_robot_arguments,

@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from kinframe.cli._format import add_json_flag
 from kinframe.cli.format import fmt_matrix, fmt_values, fmt_vector, print_json
 from kinframe.cli.robot_options import (
+    add_json_flag,
     add_robot_arguments,
     frame_of,
     held_json,

@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from kinframe.cli._format import add_json_flag
 from kinframe.cli.format import fmt_vector, parse_numbers, print_json
 from kinframe.cli.robot_options import (
+    add_json_flag,
     add_model_options,
     add_robot_argument,
     held_json,

@@ -20,13 +20,13 @@ from typing import TypedDict
 
 import numpy as np
 
-from kinframe.cli._format import add_json_flag
 from kinframe.cli.format import fmt_vector, parse_number
 from kinframe.exceptions import ConfigurationError, KinframeError
 from kinframe.robot import Robot, load_robot
 
 __all__ = [
     "ValueRow",
+    "add_json_flag",
     "add_model_options",
     "add_robot_argument",
     "add_robot_arguments",
@@ -398,3 +398,8 @@ def frame_of(robot: Robot, args: argparse.Namespace) -> tuple[str, str]:
     if frame is None:
         return robot.default_frame, " (the default; --frame to choose another)"
     return frame, ""
+
+
+def add_json_flag(parser: argparse.ArgumentParser) -> None:
+    """``--json``: print the command's answer as JSON (the README's contract) instead of text."""
+    parser.add_argument("--json", action="store_true", help="print machine-readable JSON")
