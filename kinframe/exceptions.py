@@ -199,3 +199,29 @@ class MeshOutsideFoldersError(MeshNotFoundError):
             f"inside one of them or add its folder with --package-dir DIR (Python: "
             f"package_dirs=[DIR]), or show the robot without meshes with --no-visuals",
         )
+
+
+class SceneError(KinframeError):
+    """A scene file (obstacles of a workcell) cannot be read or describes an impossible obstacle.
+
+    Attributes:
+        path: the scene file (``"<scene>"`` for a scene built in Python).
+        obstacle: the obstacle's name (or its position ``obstacles[k]``), empty for the file.
+        problem: what is wrong and how to fix it.
+    """
+
+    def __init__(self, path: str | Path, obstacle: str, problem: str):
+        self.path = str(path)
+        self.obstacle = obstacle
+        self.problem = problem
+        where = f", obstacle {obstacle!r}" if obstacle else ""
+        super().__init__(f"scene {self.path}{where}: {problem}")
+
+
+class CollisionError(KinframeError):
+    """A configuration or a motion would collide (raised where colliding is refused, e.g. a
+    hardware move); ``contact`` is the :class:`kinframe.collision.Contact` (or ``None``)."""
+
+    def __init__(self, message: str, contact: object = None):
+        self.contact = contact
+        super().__init__(message)

@@ -208,13 +208,24 @@ def visual_mesh_uris(urdf_path: str | Path) -> list[str]:
     Raises:
         URDFError: the file cannot be read or is not well-formed XML.
     """
-    return list(dict.fromkeys(_visual_meshes(_read(Path(urdf_path)), str(urdf_path))))
+    return list(dict.fromkeys(_meshes(_read(Path(urdf_path)), str(urdf_path), "visual")))
 
 
 def load_visual_model(
     model: pin.Model, urdf_path: str | Path, extra_dirs: Sequence[str | Path] = ()
 ) -> pin.GeometryModel:
-    """Pinocchio's visual geometry of ``model``, from its URDF, with every mesh found first.
+    """Pinocchio's visual geometry of ``model`` (:func:`load_geometry_model`)."""
+    return load_geometry_model(model, urdf_path, extra_dirs, pin.GeometryType.VISUAL)
+
+
+def load_geometry_model(
+    model: pin.Model,
+    urdf_path: str | Path,
+    extra_dirs: Sequence[str | Path] = (),
+    kind: pin.GeometryType = pin.GeometryType.VISUAL,
+) -> pin.GeometryModel:
+    """Pinocchio's visual or collision geometry (``kind``) of ``model``, from its URDF, with
+    every mesh found first.
 
     Each visual mesh URI is resolved with :func:`resolve_mesh_uri` over
     :func:`package_search_dirs` ``(urdf_path, extra_dirs)``; Pinocchio then builds the geometry
@@ -225,6 +236,7 @@ def load_visual_model(
         model: the kinematic model built from the same URDF (possibly reduced by locked joints).
         urdf_path: the URDF file.
         extra_dirs: folders given by the user (``--package-dir``), searched first.
+        kind: ``pin.GeometryType.VISUAL`` (``<visual>``) or ``COLLISION`` (``<collision>``).
 
     Raises:
         MeshNotFoundError: a mesh cannot be found (the message names the first one, the folders
@@ -237,7 +249,8 @@ def load_visual_model(
     roots = mesh_roots(path, extra_dirs)
     resolved: dict[str, Path] = {}
     missing: list[MeshNotFoundError] = []
-    for uri in dict.fromkeys(_visual_meshes(data, str(path))):
+    tag = "collision" if kind == pin.GeometryType.COLLISION else "visual"
+    for uri in dict.fromkeys(_meshes(data, str(path), tag)):
         try:
             resolved[uri], mesh_folders = _resolve(uri, path, dirs, roots)
         except MeshOutsideFoldersError:
@@ -257,7 +270,7 @@ def load_visual_model(
     text = _with_resolved_meshes(data.decode("utf-8", errors="replace"), resolved)
     try:
         return pin.buildGeomFromUrdfString(
-            model, text, pin.GeometryType.VISUAL, package_dirs=[str(d) for d in dirs]
+            model, text, kind, package_dirs=[str(d) for d in dirs]
         )
     except (ValueError, RuntimeError) as exc:
         message = " ".join(str(exc).split()) or type(exc).__name__
@@ -265,7 +278,7 @@ def load_visual_model(
         message = message.rpartition(" message: ")[2].partition(" Hint:")[0].strip()
         uri = next((u for u, p in resolved.items() if str(p) in message), "")
         raise MeshNotFoundError(
-            uri or "(visual geometry)", str(path), detail=f"Pinocchio cannot load it: {message}"
+            uri or f"({tag} geometry)", str(path), detail=f"Pinocchio cannot load it: {message}"
         ) from None
 
 
@@ -369,8 +382,9 @@ def _read(path: Path) -> bytes:
         raise URDFError(str(path), exc.strerror or str(exc)) from None
 
 
-def _visual_meshes(data: bytes, where: str) -> list[str]:
-    """Mesh filenames under ``robot/link/visual/geometry/mesh``, with repeats, in file order.
+def _meshes(data: bytes, where: str, tag: str) -> list[str]:
+    """Mesh filenames under ``robot/link/<tag>/geometry/mesh`` (``tag``: ``visual`` or
+    ``collision``), with repeats, in file order.
 
     expat without a namespace separator reads ``drake:foo`` as a plain attribute name, so
     undeclared prefixes, which ElementTree refuses, parse fine.
@@ -381,7 +395,7 @@ def _visual_meshes(data: bytes, where: str) -> list[str]:
 
     def start(tag: str, attributes: dict[str, str]) -> None:
         stack.append(tag)
-        if stack[-4:] == ["link", "visual", "geometry", "mesh"] and "filename" in attributes:
+        if stack[-4:] == ["link", tag, "geometry", "mesh"] and "filename" in attributes:
             found.append(attributes["filename"])
 
     def end(tag: str) -> None:

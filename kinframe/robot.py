@@ -94,6 +94,7 @@ class Robot:
         self.urdf_path = Path(urdf_path) if urdf_path is not None else None
         self.package_dirs = [str(p) for p in package_dirs]
         self._visual_model: pin.GeometryModel | None = None  # loaded on first use
+        self._collision_model: pin.GeometryModel | None = None  # loaded on first use
         #: Joint kinds, value names and the conversions to and from ``q`` (the one home of
         #: these facts).
         self.joint_space = JointSpace(model, self.name)
@@ -471,6 +472,16 @@ class Robot:
         """Geometry already built for this model (``None``: load it from the URDF on first
         use)."""
         self._visual_model = visual
+
+    @property
+    def collision_model(self) -> pin.GeometryModel:
+        """Collision geometry with the pairs worth checking (loaded on first use; see
+        :func:`kinframe.collision.load_collision_model`)."""
+        if self._collision_model is None:
+            from kinframe.collision.geometry import load_collision_model
+
+            self._collision_model = load_collision_model(self)
+        return self._collision_model
 
     def __repr__(self) -> str:
         return (
