@@ -269,9 +269,7 @@ def load_geometry_model(
         )
     text = _with_resolved_meshes(data.decode("utf-8", errors="replace"), resolved)
     try:
-        return pin.buildGeomFromUrdfString(
-            model, text, kind, package_dirs=[str(d) for d in dirs]
-        )
+        return pin.buildGeomFromUrdfString(model, text, kind, package_dirs=[str(d) for d in dirs])
     except (ValueError, RuntimeError) as exc:
         message = " ".join(str(exc).split()) or type(exc).__name__
         # coal prefixes the source file and function, and adds a generic hint: keep the reason.
@@ -382,8 +380,8 @@ def _read(path: Path) -> bytes:
         raise URDFError(str(path), exc.strerror or str(exc)) from None
 
 
-def _meshes(data: bytes, where: str, tag: str) -> list[str]:
-    """Mesh filenames under ``robot/link/<tag>/geometry/mesh`` (``tag``: ``visual`` or
+def _meshes(data: bytes, where: str, kind: str) -> list[str]:
+    """Mesh filenames under ``robot/link/<kind>/geometry/mesh`` (``kind``: ``visual`` or
     ``collision``), with repeats, in file order.
 
     expat without a namespace separator reads ``drake:foo`` as a plain attribute name, so
@@ -395,7 +393,7 @@ def _meshes(data: bytes, where: str, tag: str) -> list[str]:
 
     def start(tag: str, attributes: dict[str, str]) -> None:
         stack.append(tag)
-        if stack[-4:] == ["link", tag, "geometry", "mesh"] and "filename" in attributes:
+        if stack[-4:] == ["link", kind, "geometry", "mesh"] and "filename" in attributes:
             found.append(attributes["filename"])
 
     def end(tag: str) -> None:

@@ -21,6 +21,11 @@
   z blue, 0.2 m, visual only) and a tiny inertial (10 g sphere) so the tree
   loads in every parser. There are no joints to limit; nq = 0.
 
+  Collision: each visual's sphere or cylinder again, 3 mm larger on every
+  face (urdf/README.md, "Collision geometry"). The frames are one rigid body
+  (fixed joints), so compound_frames.srdf disables every pair; the shapes
+  only matter against a scene.
+
   Joint order (q): none (nq = 0)
   Named frames: frame_0, frame_1, frame_2, frame_3, frame_4 (default frame)
 -->
@@ -58,6 +63,22 @@
       <geometry><cylinder radius="0.006" length="0.2"/></geometry>
       <material name="axis_z_blue"/>
     </visual>
+    <collision name="frame_0_collision_0">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.033"/></geometry>
+    </collision>
+    <collision name="frame_0_collision_1">
+      <origin xyz="0.1 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
+    <collision name="frame_0_collision_2">
+      <origin xyz="0 0.1 0" rpy="-1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
+    <collision name="frame_0_collision_3">
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
   </link>
 
   <joint name="t01" type="fixed">
@@ -92,6 +113,22 @@
       <geometry><cylinder radius="0.006" length="0.2"/></geometry>
       <material name="axis_z_blue"/>
     </visual>
+    <collision name="frame_1_collision_0">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.033"/></geometry>
+    </collision>
+    <collision name="frame_1_collision_1">
+      <origin xyz="0.1 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
+    <collision name="frame_1_collision_2">
+      <origin xyz="0 0.1 0" rpy="-1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
+    <collision name="frame_1_collision_3">
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
   </link>
 
   <joint name="t12" type="fixed">
@@ -126,6 +163,22 @@
       <geometry><cylinder radius="0.006" length="0.2"/></geometry>
       <material name="axis_z_blue"/>
     </visual>
+    <collision name="frame_2_collision_0">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.033"/></geometry>
+    </collision>
+    <collision name="frame_2_collision_1">
+      <origin xyz="0.1 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
+    <collision name="frame_2_collision_2">
+      <origin xyz="0 0.1 0" rpy="-1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
+    <collision name="frame_2_collision_3">
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
   </link>
 
   <joint name="t23" type="fixed">
@@ -160,6 +213,22 @@
       <geometry><cylinder radius="0.006" length="0.2"/></geometry>
       <material name="axis_z_blue"/>
     </visual>
+    <collision name="frame_3_collision_0">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.033"/></geometry>
+    </collision>
+    <collision name="frame_3_collision_1">
+      <origin xyz="0.1 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
+    <collision name="frame_3_collision_2">
+      <origin xyz="0 0.1 0" rpy="-1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
+    <collision name="frame_3_collision_3">
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
   </link>
 
   <joint name="r34" type="fixed">
@@ -194,6 +263,22 @@
       <geometry><cylinder radius="0.006" length="0.2"/></geometry>
       <material name="axis_z_blue"/>
     </visual>
+    <collision name="frame_4_collision_0">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.033"/></geometry>
+    </collision>
+    <collision name="frame_4_collision_1">
+      <origin xyz="0.1 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
+    <collision name="frame_4_collision_2">
+      <origin xyz="0 0.1 0" rpy="-1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
+    <collision name="frame_4_collision_3">
+      <origin xyz="0 0 0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.009" length="0.206"/></geometry>
+    </collision>
   </link>
 
 </robot>

@@ -35,6 +35,12 @@
         finger_joint3 (DIP-like) [ 0.00, 1.57] rad  (  0 deg .. 90 deg)
     * effort 1 N m, velocity 5 rad/s: nominal.
     * Masses 25 / 15 / 10 g (box inertias), fingertip marker 2 g.
+    * Collision: each visual's box, cylinder or sphere again, 3 mm larger on
+      every face (urdf/README.md, "Collision geometry").
+      The arm is a layered planar chain like planar_3r (its links pass over
+      one another and under the finger: User in finger_on_arm.srdf); the
+      finger curls into its own palm (arm_link3, palm), and those pairs stay
+      checked.
 
   Joint order (q): arm_joint1, arm_joint2, arm_joint3,
                    finger_joint1, finger_joint2, finger_joint3
@@ -64,6 +70,10 @@
       <geometry><cylinder radius="0.05" length="0.04"/></geometry>
       <material name="base_grey"/>
     </visual>
+    <collision name="base_link_collision">
+      <origin xyz="0 0 -0.03" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.053" length="0.046"/></geometry>
+    </collision>
   </link>
 
   <joint name="arm_joint1" type="revolute">
@@ -90,6 +100,14 @@
       <geometry><cylinder radius="0.025" length="0.035"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="arm_link1_collision_0">
+      <origin xyz="0.15 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.306 0.046 0.031"/></geometry>
+    </collision>
+    <collision name="arm_link1_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.028" length="0.041"/></geometry>
+    </collision>
   </link>
 
   <joint name="arm_joint2" type="revolute">
@@ -116,6 +134,14 @@
       <geometry><cylinder radius="0.022" length="0.032"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="arm_link2_collision_0">
+      <origin xyz="0.125 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.256 0.041 0.028"/></geometry>
+    </collision>
+    <collision name="arm_link2_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.025" length="0.038"/></geometry>
+    </collision>
   </link>
 
   <joint name="arm_joint3" type="revolute">
@@ -142,6 +168,14 @@
       <geometry><cylinder radius="0.02" length="0.03"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="arm_link3_collision_0">
+      <origin xyz="0.04 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.086 0.066 0.026"/></geometry>
+    </collision>
+    <collision name="arm_link3_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.023" length="0.036"/></geometry>
+    </collision>
   </link>
 
   <joint name="palm_joint" type="fixed">
@@ -161,6 +195,10 @@
       <geometry><box size="0.012 0.025 0.02"/></geometry>
       <material name="base_grey"/>
     </visual>
+    <collision name="palm_collision">
+      <origin xyz="-0.006 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.018 0.031 0.026"/></geometry>
+    </collision>
   </link>
 
   <joint name="finger_joint1" type="revolute">
@@ -187,6 +225,14 @@
       <geometry><cylinder radius="0.009" length="0.021"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="phalanx1_collision_0">
+      <origin xyz="0.0215 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.049 0.024 0.022"/></geometry>
+    </collision>
+    <collision name="phalanx1_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.012" length="0.027"/></geometry>
+    </collision>
   </link>
 
   <joint name="finger_joint2" type="revolute">
@@ -213,6 +259,14 @@
       <geometry><cylinder radius="0.008" length="0.018"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="phalanx2_collision_0">
+      <origin xyz="0.0165 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.039 0.022 0.02"/></geometry>
+    </collision>
+    <collision name="phalanx2_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.011" length="0.024"/></geometry>
+    </collision>
   </link>
 
   <joint name="finger_joint3" type="revolute">
@@ -239,6 +293,14 @@
       <geometry><cylinder radius="0.007" length="0.016"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="phalanx3_collision_0">
+      <origin xyz="0.013 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.032 0.02 0.018"/></geometry>
+    </collision>
+    <collision name="phalanx3_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.01" length="0.022"/></geometry>
+    </collision>
   </link>
 
   <joint name="fingertip_joint" type="fixed">
@@ -258,6 +320,10 @@
       <geometry><sphere radius="0.007"/></geometry>
       <material name="fingertip_red"/>
     </visual>
+    <collision name="fingertip_collision">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.01"/></geometry>
+    </collision>
   </link>
 
 </robot>

@@ -12,6 +12,9 @@
     * At q = 0 the link lies along +x.
     * Limit [-pi, pi] (full turn; revolute, not continuous).
     * effort 50 N m, velocity 2 rad/s: nominal.
+    * Collision: each visual's box, cylinder or sphere again, 3 mm larger on
+      every face (urdf/README.md, "Collision geometry").
+      one_dof.srdf disables the only pairs, base / link1 / tool (adjacent).
 
   Forward kinematics: 0T_tool = Rz(theta) Tx(1.0), i.e.
     p = (cos theta, sin theta, 0), orientation Rz(theta).
@@ -42,6 +45,10 @@
       <geometry><cylinder radius="0.08" length="0.06"/></geometry>
       <material name="base_grey"/>
     </visual>
+    <collision name="base_link_collision">
+      <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.083" length="0.066"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint1" type="revolute">
@@ -68,6 +75,14 @@
       <geometry><cylinder radius="0.035" length="0.05"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="link1_collision_0">
+      <origin xyz="0.5 0 0" rpy="0 0 0"/>
+      <geometry><box size="1.006 0.056 0.036"/></geometry>
+    </collision>
+    <collision name="link1_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.038" length="0.056"/></geometry>
+    </collision>
   </link>
 
   <joint name="tool_joint" type="fixed">
@@ -87,6 +102,10 @@
       <geometry><sphere radius="0.02"/></geometry>
       <material name="tool_red"/>
     </visual>
+    <collision name="tool_collision">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.023"/></geometry>
+    </collision>
   </link>
 
 </robot>

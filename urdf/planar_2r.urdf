@@ -28,6 +28,13 @@
     * Visuals: boxes along the links, black hub cylinders on the joint axes,
       a grey base puck below the plane, a red sphere at the tool point.
       Masses 1 kg per link (box inertia), base 2 kg, tool 0.01 kg.
+    * Collision: each visual's box, cylinder or sphere again, 3 mm larger on
+      every face (urdf/README.md, "Collision geometry"). The links are drawn
+      in one plane, but a real planar arm stacks them at different heights
+      so that each passes over the ones before it, as the full-circle ranges
+      and the workspace assume (theta2 = +/-pi folds link2 over link1 and
+      brings the tool over the base): planar_2r.srdf disables every pair of
+      the chain (Adjacent, Never, or User = layered).
 
   Joint order (q): joint1, joint2
   Named frames: base_link, link1, link2, tool (default end-effector frame)
@@ -53,6 +60,10 @@
       <geometry><cylinder radius="0.08" length="0.06"/></geometry>
       <material name="base_grey"/>
     </visual>
+    <collision name="base_link_collision">
+      <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.083" length="0.066"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint1" type="revolute">
@@ -79,6 +90,14 @@
       <geometry><cylinder radius="0.035" length="0.05"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="link1_collision_0">
+      <origin xyz="0.5 0 0" rpy="0 0 0"/>
+      <geometry><box size="1.006 0.056 0.036"/></geometry>
+    </collision>
+    <collision name="link1_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.038" length="0.056"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint2" type="revolute">
@@ -105,6 +124,14 @@
       <geometry><cylinder radius="0.035" length="0.05"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="link2_collision_0">
+      <origin xyz="0.5 0 0" rpy="0 0 0"/>
+      <geometry><box size="1.006 0.046 0.036"/></geometry>
+    </collision>
+    <collision name="link2_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.038" length="0.056"/></geometry>
+    </collision>
   </link>
 
   <joint name="tool_joint" type="fixed">
@@ -124,6 +151,10 @@
       <geometry><sphere radius="0.02"/></geometry>
       <material name="tool_red"/>
     </visual>
+    <collision name="tool_collision">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.023"/></geometry>
+    </collision>
   </link>
 
 </robot>

@@ -20,6 +20,13 @@
     * effort 50 N m, velocity 2 rad/s: nominal.
     * Visuals: boxes along links, hub cylinders, base puck, red tool sphere.
       Masses 1.0 / 0.8 / 0.6 kg (about 1 kg per metre), base 2 kg.
+    * Collision: each visual's box, cylinder or sphere again, 3 mm larger on
+      every face (urdf/README.md, "Collision geometry"). The links are drawn
+      in one plane, but a real planar arm stacks them at different heights
+      so that each passes over the ones before it, as the full-circle ranges
+      and the workspace assume (reaching the origin brings link3 and the
+      tool back over link1 and the base): planar_3r.srdf disables every pair of
+      the chain (Adjacent, Never, or User = layered).
 
   Joint order (q): joint1, joint2, joint3
   Named frames: base_link, link1, link2, link3, tool (default end-effector,
@@ -46,6 +53,10 @@
       <geometry><cylinder radius="0.08" length="0.06"/></geometry>
       <material name="base_grey"/>
     </visual>
+    <collision name="base_link_collision">
+      <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.083" length="0.066"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint1" type="revolute">
@@ -72,6 +83,14 @@
       <geometry><cylinder radius="0.035" length="0.05"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="link1_collision_0">
+      <origin xyz="0.5 0 0" rpy="0 0 0"/>
+      <geometry><box size="1.006 0.056 0.036"/></geometry>
+    </collision>
+    <collision name="link1_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.038" length="0.056"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint2" type="revolute">
@@ -98,6 +117,14 @@
       <geometry><cylinder radius="0.035" length="0.05"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="link2_collision_0">
+      <origin xyz="0.4 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.806 0.051 0.036"/></geometry>
+    </collision>
+    <collision name="link2_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.038" length="0.056"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint3" type="revolute">
@@ -124,6 +151,14 @@
       <geometry><cylinder radius="0.035" length="0.05"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="link3_collision_0">
+      <origin xyz="0.3 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.606 0.046 0.036"/></geometry>
+    </collision>
+    <collision name="link3_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.038" length="0.056"/></geometry>
+    </collision>
   </link>
 
   <joint name="tool_joint" type="fixed">
@@ -143,6 +178,10 @@
       <geometry><sphere radius="0.02"/></geometry>
       <material name="tool_red"/>
     </visual>
+    <collision name="tool_collision">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.023"/></geometry>
+    </collision>
   </link>
 
 </robot>

@@ -64,6 +64,13 @@
   Visuals: grey base plate, waist column cylinder, shoulder housing, boxes
   along the upper arm and forearm, joint hubs on the pitch axes, a wrist
   roll cylinder along the approach axis, palm box and two jaws.
+  Collision: each visual's box, cylinder or sphere again, 3 mm larger on
+  every face (urdf/README.md, "Collision geometry"), except the base plate,
+  whose box keeps its bottom face on the table top (0.306 x 0.256 x 0.043 m,
+  z 0 .. 0.043) so that a table plane at z = 0 touches only base_link.
+  rhino_xr.srdf disables the adjacent pairs, three that never come within
+  1 cm, and forearm / hand_link (in contact at the wrist as drawn; the SRDF
+  says why).
   Masses (plausible, total about 6.6 kg): base 3.0, waist_link 1.5,
   upper_arm 0.8, forearm 0.6, wrist_link 0.2, hand_link 0.35,
   gripper_jaw 0.05, tool 0.01 kg.
@@ -94,6 +101,10 @@
       <geometry><box size="0.3 0.25 0.04"/></geometry>
       <material name="base_grey"/>
     </visual>
+    <collision name="base_link_collision">
+      <origin xyz="0 0 0.0215" rpy="0 0 0"/>
+      <geometry><box size="0.306 0.256 0.043"/></geometry>
+    </collision>
   </link>
 
   <joint name="waist" type="revolute">
@@ -120,6 +131,14 @@
       <geometry><box size="0.08 0.12 0.06"/></geometry>
       <material name="rhino_yellow"/>
     </visual>
+    <collision name="waist_link_collision_0">
+      <origin xyz="0 0 0.1352" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.063" length="0.1964"/></geometry>
+    </collision>
+    <collision name="waist_link_collision_1">
+      <origin xyz="0 0 0.2604" rpy="0 0 0"/>
+      <geometry><box size="0.086 0.126 0.066"/></geometry>
+    </collision>
   </link>
 
   <joint name="shoulder" type="revolute">
@@ -146,6 +165,14 @@
       <geometry><cylinder radius="0.035" length="0.14"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="upper_arm_collision_0">
+      <origin xyz="0.1143 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.2346 0.056 0.076"/></geometry>
+    </collision>
+    <collision name="upper_arm_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.038" length="0.146"/></geometry>
+    </collision>
   </link>
 
   <joint name="elbow" type="revolute">
@@ -172,6 +199,14 @@
       <geometry><cylinder radius="0.03" length="0.1"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="forearm_collision_0">
+      <origin xyz="0.1143 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.2346 0.046 0.066"/></geometry>
+    </collision>
+    <collision name="forearm_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.033" length="0.106"/></geometry>
+    </collision>
   </link>
 
   <joint name="wrist_pitch" type="revolute">
@@ -193,6 +228,10 @@
       <geometry><cylinder radius="0.025" length="0.08"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="wrist_link_collision">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.028" length="0.086"/></geometry>
+    </collision>
   </link>
 
   <joint name="wrist_roll" type="revolute">
@@ -224,6 +263,18 @@
       <geometry><box size="0.02 0.006 0.039"/></geometry>
       <material name="base_grey"/>
     </visual>
+    <collision name="hand_link_collision_0">
+      <origin xyz="0 0 0.05" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.025" length="0.106"/></geometry>
+    </collision>
+    <collision name="hand_link_collision_1">
+      <origin xyz="0 0 0.115" rpy="0 0 0"/>
+      <geometry><box size="0.036 0.076 0.036"/></geometry>
+    </collision>
+    <collision name="hand_link_collision_2">
+      <origin xyz="0 -0.003 0.1495" rpy="0 0 0"/>
+      <geometry><box size="0.026 0.012 0.045"/></geometry>
+    </collision>
   </link>
 
   <joint name="gripper" type="prismatic">
@@ -245,6 +296,10 @@
       <geometry><box size="0.02 0.006 0.039"/></geometry>
       <material name="tool_red"/>
     </visual>
+    <collision name="gripper_jaw_collision">
+      <origin xyz="0 0.003 0" rpy="0 0 0"/>
+      <geometry><box size="0.026 0.012 0.045"/></geometry>
+    </collision>
   </link>
 
   <joint name="tool_joint" type="fixed">
@@ -264,6 +319,10 @@
       <geometry><sphere radius="0.008"/></geometry>
       <material name="tool_red"/>
     </visual>
+    <collision name="tool_collision">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.011"/></geometry>
+    </collision>
   </link>
 
 </robot>

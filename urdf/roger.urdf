@@ -30,6 +30,11 @@
       reachable. effort 50 N m, velocity 3 rad/s (nominal).
     * Hand (tip) links left_hand / right_hand at x = 0.5 m on the forearms.
   Body: a box (0.2 x 0.6 x 0.08 m) behind the y axis (front face at x = 0).
+  Collision: each visual's box, cylinder or sphere again, 3 mm larger on
+    every face (urdf/README.md, "Collision geometry"), except the gaze lines
+    (drawn rays, not matter). The arms move inside the body's thickness, so
+    arm / arm, arm / body and arm / eye pairs stay checked; roger.srdf
+    disables the adjacent pairs and those that never come within 1 cm.
   Head: the eye joints hang from a link head, fixed to base_link by
     head_joint with the IDENTITY transform (so the eye positions above are
     also positions in base_link). Reason: urdfdom sorts sibling joints by
@@ -71,6 +76,10 @@
       <geometry><box size="0.2 0.6 0.08"/></geometry>
       <material name="base_grey"/>
     </visual>
+    <collision name="base_link_collision">
+      <origin xyz="-0.1 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.206 0.606 0.086"/></geometry>
+    </collision>
   </link>
 
   <joint name="head_joint" type="fixed">
@@ -90,6 +99,10 @@
       <geometry><box size="0.06 0.3 0.02"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="head_collision">
+      <origin xyz="0 0 0.05" rpy="0 0 0"/>
+      <geometry><box size="0.066 0.306 0.026"/></geometry>
+    </collision>
   </link>
 
   <joint name="left_eye_pan" type="revolute">
@@ -121,6 +134,14 @@
       <geometry><cylinder radius="0.003" length="0.4"/></geometry>
       <material name="gaze_yellow"/>
     </visual>
+    <collision name="left_eye_collision_0">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.043"/></geometry>
+    </collision>
+    <collision name="left_eye_collision_1">
+      <origin xyz="0.035 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.015"/></geometry>
+    </collision>
   </link>
 
   <joint name="right_eye_pan" type="revolute">
@@ -152,6 +173,14 @@
       <geometry><cylinder radius="0.003" length="0.4"/></geometry>
       <material name="gaze_yellow"/>
     </visual>
+    <collision name="right_eye_collision_0">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.043"/></geometry>
+    </collision>
+    <collision name="right_eye_collision_1">
+      <origin xyz="0.035 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.015"/></geometry>
+    </collision>
   </link>
 
   <joint name="left_shoulder" type="revolute">
@@ -178,6 +207,14 @@
       <geometry><cylinder radius="0.035" length="0.05"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="left_upper_arm_collision_0">
+      <origin xyz="0.25 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.506 0.056 0.046"/></geometry>
+    </collision>
+    <collision name="left_upper_arm_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.038" length="0.056"/></geometry>
+    </collision>
   </link>
 
   <joint name="left_elbow" type="revolute">
@@ -204,6 +241,14 @@
       <geometry><cylinder radius="0.035" length="0.05"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="left_forearm_collision_0">
+      <origin xyz="0.25 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.506 0.046 0.041"/></geometry>
+    </collision>
+    <collision name="left_forearm_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.038" length="0.056"/></geometry>
+    </collision>
   </link>
 
   <joint name="left_hand_joint" type="fixed">
@@ -223,6 +268,10 @@
       <geometry><sphere radius="0.03"/></geometry>
       <material name="tool_red"/>
     </visual>
+    <collision name="left_hand_collision">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.033"/></geometry>
+    </collision>
   </link>
 
   <joint name="right_shoulder" type="revolute">
@@ -249,6 +298,14 @@
       <geometry><cylinder radius="0.035" length="0.05"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="right_upper_arm_collision_0">
+      <origin xyz="0.25 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.506 0.056 0.046"/></geometry>
+    </collision>
+    <collision name="right_upper_arm_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.038" length="0.056"/></geometry>
+    </collision>
   </link>
 
   <joint name="right_elbow" type="revolute">
@@ -275,6 +332,14 @@
       <geometry><cylinder radius="0.035" length="0.05"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="right_forearm_collision_0">
+      <origin xyz="0.25 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.506 0.046 0.041"/></geometry>
+    </collision>
+    <collision name="right_forearm_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.038" length="0.056"/></geometry>
+    </collision>
   </link>
 
   <joint name="right_hand_joint" type="fixed">
@@ -294,6 +359,10 @@
       <geometry><sphere radius="0.03"/></geometry>
       <material name="tool_red"/>
     </visual>
+    <collision name="right_hand_collision">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.033"/></geometry>
+    </collision>
   </link>
 
 </robot>

@@ -15,6 +15,10 @@
       (offset 0.0), with the same orientation as link1.
     * At q = 0 the boom lies along +x and the slider is fully retracted.
     * effort 50 N m / 100 N, velocity 2 rad/s / 0.5 m/s: nominal.
+    * Collision: each visual's box, cylinder or sphere again, 3 mm larger on
+      every face (urdf/README.md, "Collision geometry").
+      The slider never comes near the base puck; two_dof.srdf disables every
+      pair (Adjacent, Never), as a layered planar chain would anyway.
 
   Forward kinematics (q = (theta1, d)):
     p = (0.25 + d) (cos theta1, sin theta1, 0),  phi = theta1,
@@ -48,6 +52,10 @@
       <geometry><cylinder radius="0.08" length="0.06"/></geometry>
       <material name="base_grey"/>
     </visual>
+    <collision name="base_link_collision">
+      <origin xyz="0 0 -0.05" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.083" length="0.066"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint1" type="revolute">
@@ -79,6 +87,18 @@
       <geometry><box size="0.75 0.02 0.01"/></geometry>
       <material name="base_grey"/>
     </visual>
+    <collision name="link1_collision_0">
+      <origin xyz="0.125 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.256 0.056 0.036"/></geometry>
+    </collision>
+    <collision name="link1_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.038" length="0.056"/></geometry>
+    </collision>
+    <collision name="link1_collision_2">
+      <origin xyz="0.625 0 -0.02" rpy="0 0 0"/>
+      <geometry><box size="0.756 0.026 0.016"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint2" type="prismatic">
@@ -100,6 +120,10 @@
       <geometry><box size="0.06 0.06 0.04"/></geometry>
       <material name="link_orange"/>
     </visual>
+    <collision name="link2_collision">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.066 0.066 0.046"/></geometry>
+    </collision>
   </link>
 
   <joint name="tool_joint" type="fixed">
@@ -119,6 +143,10 @@
       <geometry><sphere radius="0.025"/></geometry>
       <material name="tool_red"/>
     </visual>
+    <collision name="tool_collision">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.028"/></geometry>
+    </collision>
   </link>
 
 </robot>

@@ -24,6 +24,12 @@
         finger_joint3 (DIP-like) [ 0.00, 1.57] rad  (  0 deg .. 90 deg)
     * effort 1 N m, velocity 5 rad/s: nominal.
     * Masses 25 / 15 / 10 g (box inertias), fingertip marker 2 g.
+    * Collision: each visual's box, cylinder or sphere again, 3 mm larger on
+      every face (urdf/README.md, "Collision geometry").
+      The phalanges share one plane, as a real finger's do: the pairs that
+      can touch within the limits (the curled distal phalanx and fingertip
+      against the knuckle mount and the proximal phalanx) stay checked;
+      utah_mit_finger.srdf disables the others.
     * base_link is the finger's base / knuckle mount (a small grey block
       behind the first joint); finger_joint1 is at its origin.
 
@@ -53,6 +59,10 @@
       <geometry><box size="0.03 0.025 0.02"/></geometry>
       <material name="base_grey"/>
     </visual>
+    <collision name="base_link_collision">
+      <origin xyz="-0.015 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.036 0.031 0.026"/></geometry>
+    </collision>
   </link>
 
   <joint name="finger_joint1" type="revolute">
@@ -79,6 +89,14 @@
       <geometry><cylinder radius="0.009" length="0.021"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="phalanx1_collision_0">
+      <origin xyz="0.0215 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.049 0.024 0.022"/></geometry>
+    </collision>
+    <collision name="phalanx1_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.012" length="0.027"/></geometry>
+    </collision>
   </link>
 
   <joint name="finger_joint2" type="revolute">
@@ -105,6 +123,14 @@
       <geometry><cylinder radius="0.008" length="0.018"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="phalanx2_collision_0">
+      <origin xyz="0.0165 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.039 0.022 0.02"/></geometry>
+    </collision>
+    <collision name="phalanx2_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.011" length="0.024"/></geometry>
+    </collision>
   </link>
 
   <joint name="finger_joint3" type="revolute">
@@ -131,6 +157,14 @@
       <geometry><cylinder radius="0.007" length="0.016"/></geometry>
       <material name="joint_black"/>
     </visual>
+    <collision name="phalanx3_collision_0">
+      <origin xyz="0.013 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.032 0.02 0.018"/></geometry>
+    </collision>
+    <collision name="phalanx3_collision_1">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.01" length="0.022"/></geometry>
+    </collision>
   </link>
 
   <joint name="fingertip_joint" type="fixed">
@@ -150,6 +184,10 @@
       <geometry><sphere radius="0.007"/></geometry>
       <material name="fingertip_red"/>
     </visual>
+    <collision name="fingertip_collision">
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.01"/></geometry>
+    </collision>
   </link>
 
 </robot>
