@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
+from kinframe._accel import finite_vector as _finite_vector
 from kinframe.collision.scene import Scene, load_scene
 from kinframe.exceptions import ConfigurationError, SceneError
 
@@ -29,6 +30,8 @@ if TYPE_CHECKING:
     from kinframe.robot import Robot
 
 __all__ = ["CollisionChecker", "Contact", "Distance", "as_scene"]
+
+_compute_collisions = pin.computeCollisions  # one lookup on the hot path
 
 
 @dataclass(frozen=True)
@@ -99,6 +102,7 @@ class CollisionChecker:
             raise ConfigurationError(f"padding is a clearance >= 0 [m], got {padding!r}")
         self.model = robot.model
         self.data = robot.model.createData()
+        self._plain_q = robot.joint_space.identity  # q is the joint values: finiteness suffices
         self.geometry = robot.collision_model.copy()
         self._robot_geoms = self.geometry.ngeoms
         self._add_obstacles()
@@ -145,10 +149,14 @@ class CollisionChecker:
 
     def in_collision(self, q: np.ndarray) -> bool:
         """True when some pair is closer than the padding at ``q`` (stops at the first)."""
-        q = self.robot.check_q(q)
-        return bool(
-            pin.computeCollisions(self.model, self.data, self.geometry, self.geometry_data, q, True)
-        )
+        if not (self._plain_q and _finite_vector(q)):  # the hot path of paths and IK
+            q = self.robot.check_q(q)
+        try:
+            return _compute_collisions(
+                self.model, self.data, self.geometry, self.geometry_data, q, True
+            )
+        except (TypeError, ValueError):  # a wrong size: the robot's error names it
+            return self.in_collision(self.robot.check_q(q))
 
     def collisions(self, q: np.ndarray) -> list[Contact]:
         """Every colliding pair at ``q``, by link and obstacle name, closest first."""
