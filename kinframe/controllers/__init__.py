@@ -1,7 +1,8 @@
 """Resolved-rate controllers (sections 3.6–3.7): desired endpoint velocity ẋ and q ↦ θ̇.
 
 Controllers compute only; :func:`~kinframe.controllers.loop.track` integrates one along a
-path in simulation.
+path in simulation, optionally through a
+:class:`~kinframe.controllers.collision.CollisionAvoidance` distance damper.
 """
 
 from kinframe.controllers.back_projection import BackProjectionController
@@ -13,6 +14,7 @@ from kinframe.controllers.base import (
     task_coordinates,
     task_error,
 )
+from kinframe.controllers.collision import CollisionAvoidance, DistanceConstraints, project_onto
 from kinframe.controllers.inverse_jacobian import InverseJacobianController
 from kinframe.controllers.loop import Tracking, track
 from kinframe.controllers.nullspace import (
@@ -27,10 +29,12 @@ from kinframe.controllers.sr_inverse import SRInverseController, sr_inverse
 
 __all__ = [
     "BackProjectionController",
+    "CollisionAvoidance",
     "ControlState",
     "Controller",
     "ControllerError",
     "CustomObjective",
+    "DistanceConstraints",
     "InverseJacobianController",
     "JointLimitDistance",
     "Manipulability",
@@ -40,6 +44,7 @@ __all__ = [
     "SRInverseController",
     "SingularityError",
     "Tracking",
+    "project_onto",
     "pseudoinverse",
     "sr_inverse",
     "task_coordinates",

@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from kinframe.controllers.base import Controller, ControllerError
+from kinframe.controllers.collision import CollisionAvoidance
 from kinframe.metrics import manipulability, singular_values
 from kinframe.robot import Robot
 from kinframe.tasks import resolve_task, task_coordinates, task_dimension, task_error
@@ -36,6 +37,8 @@ class Tracking:
         frame: the controlled frame (the robot's default if ``None``).
         task: the task space (the robot's default task if ``None``).
         clip_to_limits: clip each new configuration into the joint limits.
+        avoid: a :class:`~kinframe.controllers.collision.CollisionAvoidance` that each θ̇_k is
+            projected through before the step (``None``: no distance constraint).
     """
 
     dt: float
@@ -43,10 +46,15 @@ class Tracking:
     frame: str | None = None
     task: str | None = None
     clip_to_limits: bool = True
+    avoid: CollisionAvoidance | None = None
 
     def __post_init__(self) -> None:
         if not (self.dt > 0 and math.isfinite(self.dt)):
             raise ControllerError(f"dt must be a positive time step [s], got {self.dt}")
+        if self.avoid is not None and not isinstance(self.avoid, CollisionAvoidance):
+            raise ControllerError(
+                f"avoid must be a CollisionAvoidance, got {type(self.avoid).__name__}"
+            )
 
 
 def track(
@@ -61,7 +69,11 @@ def track(
 
     At each sample k (t_k = k·dt) the loop records q_k, x(q_k), x_des(t_k) and the metrics, asks
     the controller for θ̇_k = controller(robot, q_k, ẋ_des(t_k), x_des=x_des(t_k)), and steps
-    q_{k+1} = q_k ⊕ θ̇_k dt (``pin.integrate``), clipped into the joint limits if asked.
+    q_{k+1} = q_k ⊕ θ̇_k dt (``pin.integrate``), clipped into the joint limits if asked. With
+    ``avoid``, θ̇_k is first replaced by the nearest joint velocity that respects its distance
+    damper at q_k for this dt, and shortened if the step it allows still ends too close
+    (:meth:`~kinframe.controllers.collision.CollisionAvoidance.step`): the arm slides along
+    an obstacle instead of entering it.
 
     Args:
         robot: the model.
@@ -70,15 +82,25 @@ def track(
             waypoints, one per step: then ẋ_des = (x_{k+1} − x_k)/dt (0 at the last one), so
             the waypoint polygon is followed exactly by a perfect controller.
         q0: initial configuration (``nq``) [rad, m].
-        settings: ``dt`` (required), ``duration``, ``frame``, ``task``, ``clip_to_limits``
-            (see :class:`Tracking`).
+        settings: ``dt`` (required), ``duration``, ``frame``, ``task``, ``clip_to_limits``,
+            ``avoid`` (see :class:`Tracking`).
 
     Returns:
         A :class:`~kinframe.trajectory.Trajectory` with metrics ``"tracking_error"``
         (‖x_des ⊖ x‖), ``"manipulability"``, ``"sigma_min"`` of the task Jacobian and
-        ``"joint_speed"`` (‖θ̇_k‖ [rad/s]).
+        ``"joint_speed"`` (‖θ̇_k‖ [rad/s], after the avoidance), and with ``avoid`` also
+        ``"min_distance"`` (the smallest pair distance at q_k [m]).
+
+    Raises:
+        ControllerError: bad settings, or ``avoid`` checks another robot.
     """
     options = Tracking(**settings)
+    checked = options.avoid.robot if options.avoid is not None else robot
+    if (checked.name, checked.nv) != (robot.name, robot.nv):
+        raise ControllerError(
+            f"avoid checks {checked.name}, not {robot.name}: build its "
+            "CollisionChecker on the robot being tracked"
+        )
     task = resolve_task(robot, options.task)
     frame = options.frame or robot.default_frame
     dt = options.dt
@@ -91,6 +113,7 @@ def track(
     x_des = np.empty_like(xs)
     metrics = {k: np.empty(n) for k in ("tracking_error", "manipulability", "sigma_min")}
     speed = np.empty(n)
+    clearance = np.empty(n)
     for k, (x_d, xdot_d) in enumerate(samples):
         qs[k] = q
         xs[k] = task_coordinates(robot, q, frame, task)
@@ -100,12 +123,18 @@ def track(
         metrics["manipulability"][k] = manipulability(J)
         metrics["sigma_min"][k] = singular_values(J)[-1]
         qdot = controller(robot, q, xdot_d, frame, task, x_des=x_d)
+        if options.avoid is not None:
+            avoided = options.avoid.step(q, qdot, dt, J)
+            qdot = avoided.qdot
+            clearance[k] = avoided.constraints.min_distance
         speed[k] = np.linalg.norm(qdot)
         if k + 1 < n:
             q = pin.integrate(robot.model, q, qdot * dt)
             if options.clip_to_limits:
                 q = robot.clip(q)
     metrics["joint_speed"] = speed
+    if options.avoid is not None:
+        metrics["min_distance"] = clearance
     return Trajectory(
         t, qs, xs, x_des, metrics=metrics, robot_name=robot.name, frame=frame, task=task
     )
