@@ -27,6 +27,7 @@ EXIT_UNREACHABLE = 3
 def build_parser() -> argparse.ArgumentParser:
     """The full argument parser, with every registered command group."""
     from kinframe.cli import ik_commands, model_commands, plot_commands, viz_commands
+    from kinframe.cli.check_commands import register as check_register
 
     parser = ArgumentParser(
         prog="kinframe",
@@ -42,6 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
         ik_commands.register,
         viz_commands.register,
         plot_commands.register,
+        check_register,
     )
     for register in (*builtin, *_plugin_registrars()):
         register(sub)

@@ -11,6 +11,13 @@ from types import MappingProxyType
 import numpy as np
 import pinocchio as pin
 
+from kinframe.cli.check_commands import (
+    add_scene_options,
+    checker_from_args,
+    ik_collision_json,
+    ik_collision_lines,
+    scene_line,
+)
 from kinframe.cli.format import (
     fmt_matrix,
     fmt_values,
@@ -32,6 +39,7 @@ from kinframe.cli.robot_options import (
     robot_and_q,
     robot_from_args,
 )
+from kinframe.collision import CollisionChecker
 from kinframe.exceptions import KinframeError, UnreachableTargetError
 from kinframe.ik import METHODS, IKReason, IKResult, Target, closed_form_solver, solve_ik
 from kinframe.ik.analytic.planar import planar_target
@@ -45,7 +53,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "ik",
         help="inverse kinematics: joint values that put a frame at a world-frame target",
         description="Solve IK for a world-frame target. Closed forms give every solution within "
-        "joint limits; numeric solvers the converged one. Exit code 3 when unreachable.",
+        "joint limits; numeric solvers the converged one. With --scene, no solution collides: "
+        "closed forms drop the colliding branches, numeric solvers restart. Exit code 3 when "
+        "unreachable (or every solution collides).",
     )
     add_robot_argument(p)
     p.add_argument(
@@ -88,6 +98,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--free-joint", help="with --family: the joint to sweep (default: automatic)")
     p.add_argument("--seed", type=int, default=0, help="seed of numeric restarts (default 0)")
+    add_scene_options(p)
     add_model_options(p)
     add_json_flag(p)
     p.set_defaults(handler=cmd_ik)
@@ -183,6 +194,7 @@ class _Answer:
         shown: the solutions printed (every one with ``--all``, else the best).
         checks: the FK pose of ``frame`` at each shown solution.
         moved: how far a floating base moved for each shown solution (``None`` without one).
+        checker: the collision checker of ``--scene``/``--padding`` (``None``: not checked).
     """
 
     robot: Robot
@@ -194,6 +206,7 @@ class _Answer:
     shown: list[np.ndarray]
     checks: list[np.ndarray]
     moved: list[dict[str, float] | None] | None
+    checker: CollisionChecker | None
 
 
 def cmd_ik(args: argparse.Namespace) -> int:
@@ -212,7 +225,8 @@ def _ik(args: argparse.Namespace) -> int:
     q0 = None if values0 is None else robot.q_from_values(values0)
     # The posture a floating base's motion is measured from: --q0, else where solvers start.
     q_start = robot.neutral() if q0 is None else q0
-    result = _solve(robot, target, frame, q0, args)
+    checker = checker_from_args(robot, args)
+    result = _solve(robot, target, frame, q0, args, checker)
     # A redundant goal (infinitely many solutions): the solver's samples of the family stand in.
     family = not result.solutions and result.reason is IKReason.SINGULAR and bool(result.family)
     solutions = list(result.family) if family else list(result.solutions)
@@ -227,6 +241,7 @@ def _ik(args: argparse.Namespace) -> int:
         shown,
         checks=[robot.fk(q, frame).copy() for q in shown],
         moved=[base_moved(robot, q_start, q) for q in shown] if robot.base_joint else None,
+        checker=checker,
     )
     if args.json:
         print_json(_answer_json(answer, q_start, args))
@@ -243,12 +258,22 @@ def _ik(args: argparse.Namespace) -> int:
     return 0
 
 
-def _solve(
-    robot: Robot, target: Target, frame: str, q0: np.ndarray | None, args: argparse.Namespace
+def _solve(  # noqa: PLR0913  the pieces _ik has parsed, handed over
+    robot: Robot,
+    target: Target,
+    frame: str,
+    q0: np.ndarray | None,
+    args: argparse.Namespace,
+    checker: CollisionChecker | None,
 ) -> IKResult:
     if args.family is not None:
         from kinframe.ik import solution_family
 
+        if checker is not None:
+            raise KinframeError(
+                "--family samples the self-motion without collision checks: drop --scene and "
+                "--padding, or ask for one collision-free solution without --family"
+            )
         if args.family < 2:
             raise KinframeError("--family takes the number of samples, at least 2")
         return solution_family(
@@ -259,7 +284,7 @@ def _solve(
         if args.solutions < 1:
             raise KinframeError("--solutions takes a positive number of solutions")
         options = {"seed": args.seed, "n_solutions": args.solutions}
-    return solve_ik(robot, target, frame, method=args.method, q0=q0, **options)
+    return solve_ik(robot, target, frame, method=args.method, q0=q0, scene=checker, **options)
 
 
 def _target_json(robot: Robot, target: Target) -> dict:
@@ -307,6 +332,11 @@ def _answer_json(answer: _Answer, q_start: np.ndarray, args: argparse.Namespace)
         "details": details,
         **({} if sweep is None else {"family": sweep.as_dict()}),
         "iterations": result.iterations,
+        "collision": (
+            None
+            if answer.checker is None
+            else ik_collision_json(robot, answer.checker, result.colliding)
+        ),
     }
 
 
@@ -349,6 +379,10 @@ def _print_ik(answer: _Answer, how: str, args: argparse.Namespace) -> None:
     line = held_line(robot, args)
     if line:
         print(f"  {line}")
+    if answer.checker is not None:
+        print(f"  {scene_line(robot, answer.checker)}")
+        for text in ik_collision_lines(robot, result, args.all):
+            print(f"  {text}")
     if result.details.get("sweep") is not None:  # --family: say what the sweep skipped
         print(f"  family: {result.details['sweep'].summary()}")
     for k, (q, T) in enumerate(zip(answer.shown, answer.checks, strict=True)):

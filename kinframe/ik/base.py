@@ -9,12 +9,16 @@ from __future__ import annotations
 import enum
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
 
 from kinframe.exceptions import KinframeError, UnreachableTargetError
 from kinframe.ik.inputs import API_NAMES, IKInput, IKInputError
+
+if TYPE_CHECKING:
+    from kinframe.ik.collision_free import CollidingSolution
 
 __all__ = ["REASONS", "IKReason", "IKResult", "StopCause", "Target"]
 
@@ -35,6 +39,9 @@ class IKReason(_Worded):
     SINGULAR = "singular: infinitely many"
     ORIENTATION_UNREACHABLE = "orientation not reachable"
     NOT_CONVERGED = "did not converge"
+    #: Every solution found collides (with itself or the scene of ``solve_ik(..., scene=)``);
+    #: :attr:`IKResult.colliding` holds them with their pairs.
+    IN_COLLISION = "in collision"
 
 
 #: The text of every :class:`IKReason`, in order.
@@ -135,6 +142,11 @@ class IKResult:
         conclusive: ``False`` when a closed form may have missed solutions that exist (a
             backend at a singular pose); :func:`~kinframe.ik.solve_ik` then asks a numeric
             solver. Always ``True`` for numeric solvers.
+        colliding: with a scene (``solve_ik(..., scene=)``), the solutions left out because
+            they collide, each with its pairs
+            (:class:`~kinframe.ik.collision_free.CollidingSolution`): a closed form's dropped
+            branches, in their order, or the converged configurations a numeric search
+            refused and restarted from; empty without a scene.
     """
 
     solutions: list[np.ndarray]
@@ -151,6 +163,8 @@ class IKResult:
     details: dict = field(default_factory=dict)
     needs: IKInput | None = None
     conclusive: bool = True
+    # A tuple, not a default_factory list: the closed-form hot path builds no extra object.
+    colliding: tuple[CollidingSolution, ...] = ()
 
     def __post_init__(self) -> None:
         if self.reason is not None and not isinstance(self.reason, IKReason):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, Protocol, cast
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 import numpy as np
 
@@ -11,6 +11,9 @@ from kinframe.exceptions import KinframeError, MissingExtraError
 from kinframe.ik.base import IKReason, IKResult, Target
 from kinframe.ik.inputs import IKInput, IKInputError
 from kinframe.robot import Robot
+
+if TYPE_CHECKING:
+    from kinframe.ik.collision_free import SceneLike
 
 __all__ = ["METHODS", "ClosedFormSolver", "as_target", "closed_form_solver", "solve_ik"]
 
@@ -67,13 +70,15 @@ def closed_form_solver(robot: Robot, frame: str | None = None) -> ClosedFormSolv
     return solver
 
 
-def solve_ik(
+def solve_ik(  # noqa: PLR0913  keyword-only options with defaults
     robot: Robot,
     target: Target | np.ndarray | Sequence[float],
     frame: str | None = None,
     *,
     method: str = "auto",
     q0: np.ndarray | None = None,
+    scene: SceneLike | None = None,
+    padding: float | None = None,
     **options,
 ) -> IKResult:
     """Solve inverse kinematics for ``frame`` (the robot's default frame if ``None``).
@@ -88,19 +93,32 @@ def solve_ik(
             with adaptive damping), ``"sr"`` (SR-inverse, Eq. 3.26), ``"pinv"`` (J#).
         q0: initial guess for numeric solvers; the reference posture that orders closed-form
             solutions (nearest first).
+        scene: obstacles the solutions must not touch: a :class:`~kinframe.collision.Scene`,
+            a TOML scene file, or a :class:`~kinframe.collision.CollisionChecker` of this
+            robot. With a scene (or a ``padding`` alone: self-collisions only) no solution
+            collides: closed forms drop the colliding branches, numeric solvers restart from
+            the next start when a converged configuration collides
+            (:mod:`kinframe.ik.collision_free`). ``None`` (and no padding): no collision check
+            at all.
+        padding: clearance [m] every pair keeps (``None``: the scene's own).
         **options: passed to :func:`kinframe.ik.numeric.solve_numeric` (tolerances, restarts,
             time budget, seed, null-space objective).
 
     Returns:
         An :class:`IKResult`: every solution within joint limits for closed forms, the converged
-        solution for numeric solvers; ``reason`` says why there is none.
+        solution for numeric solvers; ``reason`` says why there is none
+        (:attr:`IKReason.IN_COLLISION` when every solution found collides). With a scene,
+        :attr:`IKResult.colliding` holds the solutions left out and their pairs.
 
     Raises:
         IKInputError: ``method="analytic"`` for a robot, frame or goal without a closed form.
+        SceneError: the scene file cannot be read or does not fit the robot.
     """
     if method not in METHODS:
         raise KinframeError(f"unknown IK method {method!r}; use one of {', '.join(METHODS)}")
     frame = frame or robot.default_frame
+    if scene is not None or padding is not None:
+        return _collision_free(robot, target, frame, method, q0, scene, padding, options)
     if method in ("auto", "analytic"):
         result = _closed_form_answer(robot, target, frame, method, q0)
         if result is not None:
@@ -111,6 +129,35 @@ def solve_ik(
     q_ref = None if q0 is None else robot.check_q(q0)
     numeric = "dls" if method in ("auto", "analytic") else method
     return solve_numeric(robot, as_target(target), frame, method=numeric, q0=q_ref, **options)
+
+
+def _collision_free(  # noqa: PLR0913  solve_ik's own arguments, handed over as they came
+    robot: Robot,
+    target: Target | np.ndarray | Sequence[float],
+    frame: str,
+    method: str,
+    q0: np.ndarray | None,
+    scene: SceneLike | None,
+    padding: float | None,
+    options: dict[str, Any],
+) -> IKResult:
+    """:func:`solve_ik` with no colliding solution (:mod:`kinframe.ik.collision_free`)."""
+    from kinframe.ik import collision_free
+
+    checker = collision_free.collision_checker(robot, scene, padding)
+    if method in ("auto", "analytic"):
+        result = _closed_form_answer(robot, target, frame, method, q0)
+        if result is not None:
+            solver = closed_form_solver(robot, frame)
+            return collision_free.drop_colliding(result, checker, solver, target)
+    from kinframe.ik.numeric import solve_numeric
+
+    robot.frame_id(frame)
+    q_ref = None if q0 is None else robot.check_q(q0)
+    numeric = "dls" if method in ("auto", "analytic") else method
+    accepting = collision_free.with_acceptance(checker, options)
+    result = solve_numeric(robot, as_target(target), frame, method=numeric, q0=q_ref, **accepting)
+    return collision_free.numeric_verdict(result, checker)
 
 
 _CLOSED_FORM = "closed_form"

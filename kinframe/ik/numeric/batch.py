@@ -113,13 +113,14 @@ def _check_batch_options(options: NumericOptions) -> None:
         "nullspace_gradient": options.nullspace_gradient is not None,
         "n_solutions": options.n_solutions != 1,
         "locked_joints": bool(options.locked_joints),
+        "accept": options.accept is not None,
     }
     named = [name for name, given in unsupported.items() if given]
     if named:
         raise NumericIKError(
             f"a batch solves with method 'dls', one solution per goal, no time budget, "
-            f"null-space objective or held joints; not with {', '.join(named)}: call "
-            "solve_numeric for each goal instead"
+            f"null-space objective, held joints or acceptance test; not with "
+            f"{', '.join(named)}: call solve_numeric for each goal instead"
         )
 
 

@@ -28,6 +28,7 @@ DEFAULT_DAMPING = {"dls": 0.03, "sr": 1e-3, "pinv": 0.0}
 
 Seed = int | np.integer | np.random.Generator | np.random.SeedSequence | None
 Gradient = Callable[[np.ndarray], np.ndarray]
+Acceptance = Callable[[np.ndarray], bool]
 
 
 class NumericIKError(KinframeError):
@@ -74,6 +75,11 @@ class NumericOptions:
         locked_joints: names of 1-DOF joints held at their value in ``q0`` (at the middle of
             their range without ``q0``); the other joints solve the goal (the seed library
             is not used then: its poses assume the held joints free).
+        accept: a test every converged configuration must pass to be a solution (e.g. "does
+            not collide", which ``solve_ik(..., scene=)`` sets); one it refuses counts as a
+            failed attempt and the search goes on from the next start, within ``restarts``.
+            The distinct configurations refused are in ``IKResult.details["refused"]``.
+            ``None``: every converged configuration is a solution.
 
     Raises:
         NumericIKError: any option out of its range (the message names it and what is valid).
@@ -94,6 +100,7 @@ class NumericOptions:
     n_solutions: int = 1
     distinct_tol: float = 1e-3
     locked_joints: tuple[str, ...] = ()
+    accept: Acceptance | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.locked_joints, str):
@@ -174,6 +181,11 @@ class NumericOptions:
             raise NumericIKError(
                 "nullspace_gradient must be a function of q returning ∂p/∂θ (nv numbers), got "
                 f"{type(self.nullspace_gradient).__name__}"
+            )
+        if self.accept is not None and not callable(self.accept):
+            raise NumericIKError(
+                "accept must be a function of q returning True for an acceptable solution, got "
+                f"{type(self.accept).__name__}"
             )
         if not all(isinstance(name, str) for name in self.locked_joints):
             raise NumericIKError(

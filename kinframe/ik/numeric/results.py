@@ -20,12 +20,14 @@ def search_result(
     """The solutions a search found, or why it found none (its best configuration's errors).
 
     ``requested`` > 1 (``n_solutions``) adds ``requested`` and ``solution_errors`` to the
-    details.
+    details; configurations the options' ``accept`` refused are ``details["refused"]``.
     """
     details: dict = {}
     if requested > 1:
         details["requested"] = requested
         details["solution_errors"] = end.errors
+    if end.refused:
+        details["refused"] = list(end.refused)
     reason: IKReason | None = None
     detail = ""
     if end.solutions:

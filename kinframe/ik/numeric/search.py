@@ -48,7 +48,8 @@ class Resume(NamedTuple):
 class SearchEnd(NamedTuple):
     """How a search ended: the solutions (each with its FK position [m] and orientation [rad]
     errors), the best configuration met (the first solution, if any), the iterations of every
-    attempt, the restarts made and why it stopped."""
+    attempt, the restarts made, why it stopped, and the distinct converged configurations that
+    the options' ``accept`` refused."""
 
     solutions: list[np.ndarray]
     errors: list[tuple[float, float]]
@@ -56,6 +57,7 @@ class SearchEnd(NamedTuple):
     iterations: int
     restarts: int
     stop: StopCause
+    refused: tuple[np.ndarray, ...] = ()
 
 
 class Search:
@@ -91,6 +93,7 @@ class Search:
         iterations, best = (0, None) if resume is None else (resume.iterations, resume.best)
         solutions: list[np.ndarray] = []
         errors: list[tuple[float, float]] = []
+        refused: list[np.ndarray] = []
         stop = StopCause.RESTARTS
         attempt = first = 0 if resume is None else resume.attempt
         for attempt in range(first, options.restarts + 1):
@@ -99,7 +102,7 @@ class Search:
             if best is None or outcome.rank < best.rank:
                 best = outcome
             if outcome.converged:
-                self._keep(outcome.q, solutions, errors)
+                self._keep(outcome.q, solutions, errors, refused)
                 if len(solutions) >= options.n_solutions:
                     stop = StopCause.CONVERGED
                     break
@@ -108,7 +111,7 @@ class Search:
                 break
         assert best is not None  # at least one attempt ran
         q_best = solutions[0] if solutions else best.q
-        return SearchEnd(solutions, errors, q_best, iterations, attempt, stop)
+        return SearchEnd(solutions, errors, q_best, iterations, attempt, stop, tuple(refused))
 
     def _attempt(self, attempt: int, resume: Resume | None) -> tuple[Outcome, int]:
         """One descent (and the ascent after it, if asked), and the iterations it used."""
@@ -133,12 +136,23 @@ class Search:
         return climbed, outcome.iterations + extra
 
     def _keep(
-        self, q: np.ndarray, solutions: list[np.ndarray], errors: list[tuple[float, float]]
+        self,
+        q: np.ndarray,
+        solutions: list[np.ndarray],
+        errors: list[tuple[float, float]],
+        refused: list[np.ndarray],
     ) -> None:
-        """Add ``q`` to the solutions when FK confirms it and it differs from every one kept."""
+        """Add ``q`` to the solutions when FK confirms it, it differs from every one kept and
+        the options' ``accept`` (if any) takes it; else to ``refused`` when only ``accept``
+        stood in its way (once per distinct configuration)."""
         errs = self._kinematics.errors(q, self._goal)
         tol = self._options.distinct_tol
         distinct = not solutions or all(float(np.max(np.abs(q - s))) > tol for s in solutions)
-        if distinct and self._goal.met(errs):
+        if not (distinct and self._goal.met(errs)):
+            return
+        accept = self._options.accept
+        if accept is None or accept(q):
             solutions.append(q)
             errors.append(errs)
+        elif all(float(np.max(np.abs(q - s))) > tol for s in refused):
+            refused.append(q)
