@@ -8,6 +8,8 @@
     kinframe view my_robot.urdf --package-dir ~/ws/src    # where package://NAME/... lives
     kinframe view my_robot.urdf --no-visuals              # no meshes: the kinematic skeleton
     kinframe view ur5 --host 0.0.0.0                      # share the page with other machines
+    kinframe view rhino_xr --q 0 0.3 0.3 -1.46 0 --scene default   # the Rhino's workcell
+    kinframe view panda --scene cell.toml --padding 0.01 --collisions
 
 Without ``--zmq-url`` the command starts its own meshcat server, prints the viewer URL and
 serves until Ctrl-C. With ``--zmq-url`` it sends the scene to that server and returns (the
@@ -16,6 +18,14 @@ server keeps the scene). ``--screenshot`` saves a PNG with headless Chromium and
 The server kinframe starts serves the page on 127.0.0.1 only. ``--host ADDR`` serves it on
 ADDR instead (``0.0.0.0``: every interface), after a warning: whoever can reach ADDR gets the
 whole scene, mesh files included, without authentication.
+
+``--scene FILE`` (or ``default``: the robot's bundled workcell) and ``--padding M`` are
+``kinframe check``'s options (:mod:`kinframe.cli.check_commands`): the obstacles are drawn under
+``scene`` in the viewer's tree, the same :class:`~kinframe.collision.CollisionChecker` checks
+``--q``, the colliding pairs are printed as ``check`` prints them, and the links and obstacles
+they name are drawn red. ``--collisions`` also draws the robot's collision shapes,
+semi-transparent (with ``--no-visuals``: instead of the visual geometry), and checks its
+self-collisions even without a scene.
 
 Meshes named ``package://NAME/...`` are looked for in the ``--package-dir`` folders, then
 ``ROS_PACKAGE_PATH``, then the URDF's own folder and its ancestors (see :mod:`kinframe.packages`);
@@ -35,6 +45,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from kinframe.cli.check_commands import add_scene_options, checker_from_args, scene_line
 from kinframe.cli.format import parse_numbers
 from kinframe.cli.robot_options import (
     add_robot_arguments,
@@ -42,7 +53,9 @@ from kinframe.cli.robot_options import (
     joint_values_from_args,
     robot_from_args,
 )
+from kinframe.collision import CollisionChecker
 from kinframe.exceptions import KinframeError
+from kinframe.ik.collision_free import link_pairs
 from kinframe.robot import Robot
 
 if TYPE_CHECKING:  # kinframe.viz is imported when a viewer starts
@@ -117,6 +130,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="with --target: solve IK and show every solution as a ghost robot",
     )
+    # --scene FILE|default and --padding M, as `kinframe check` takes them.
+    add_scene_options(p)
+    p.add_argument(
+        "--collisions",
+        action="store_true",
+        help="draw the robot's collision shapes (semi-transparent; with --no-visuals instead of "
+        "the visuals) and check self-collisions: colliding links are drawn red",
+    )
     p.add_argument("--open", action="store_true", help="open the viewer in the web browser")
     p.add_argument(
         "--zmq-url",
@@ -162,6 +183,9 @@ class ViewRequest:
         target: a target position [m], or ``None``.
         solve_ik: show the IK solutions of ``target`` as ghosts.
         ellipsoid: ``"velocity"``, ``"force"`` or ``None``.
+        checker: checks ``q`` (``--scene``, ``--padding``, ``--collisions``); what collides
+            is drawn red. ``None``: nothing is checked.
+        collisions: draw the robot's collision shapes.
     """
 
     q: np.ndarray
@@ -172,6 +196,8 @@ class ViewRequest:
     target: np.ndarray | None
     solve_ik: bool
     ellipsoid: str | None
+    checker: CollisionChecker | None = None
+    collisions: bool = False
 
     @classmethod
     def from_args(cls, robot: Robot, args: argparse.Namespace) -> ViewRequest:
@@ -185,6 +211,11 @@ class ViewRequest:
         points = _load_array(args.points, "--points") if args.points else None
         trajectory = _load_trajectory(args.trajectory, robot) if args.trajectory else None
         target = parse_numbers(args.target, "--target") if args.target else None
+        # The scene is read, and the collision geometry loaded, before any server starts.
+        checker = checker_from_args(robot, args)
+        if checker is None and args.collisions:
+            # Self-collisions only, as `kinframe check` checks without --scene.
+            checker = CollisionChecker(robot)
         return cls(
             q=q,
             frames=frames,
@@ -194,6 +225,8 @@ class ViewRequest:
             target=None if target is None else np.asarray(target, dtype=float),
             solve_ik=bool(args.ik),
             ellipsoid=args.ellipsoid,
+            checker=checker,
+            collisions=bool(args.collisions),
         )
 
 
@@ -249,6 +282,8 @@ def _draw(viewer: Viewer, request: ViewRequest) -> None:
     """Send the robot and every overlay of ``request`` to the viewer."""
     robot = viewer.robot
     viewer.show(request.q)
+    if request.collisions:  # before an animation, which then moves the shapes too
+        viewer.show_collision_geometry(visuals=viewer.visuals)
     if request.frames:
         viewer.add_frames(request.frames[0] if request.frames == ["all"] else request.frames)
     if request.target is not None and request.solve_ik:
@@ -270,6 +305,25 @@ def _draw(viewer: Viewer, request: ViewRequest) -> None:
         viewer.add_point_cloud(request.points)
     if request.trajectory is not None:
         viewer.animate(*request.trajectory)
+    if request.checker is not None:
+        _report_collisions(viewer, request.checker)
+
+
+def _report_collisions(viewer: Viewer, checker: CollisionChecker) -> None:
+    """Check the shown ``q``, draw what collides red and print the pairs as ``check`` does."""
+    robot = viewer.robot
+    pairs = link_pairs(viewer.check_collisions(checker))
+    print(f"{robot.name}: {scene_line(robot, checker)}")
+    if not pairs:
+        print(f"{robot.name}: free: no pair closer than the padding")
+        return
+    n = len(pairs)
+    print(
+        f"{robot.name}: in collision, {n} pair{'s' if n != 1 else ''} closer than the padding "
+        "(drawn red):"
+    )
+    for contact in pairs:
+        print(f"  {contact}")
 
 
 def _present(viewer: Viewer, args: argparse.Namespace) -> int:

@@ -16,12 +16,14 @@
 
 Everything kinframe draws lives under ``/meshcat/<root>`` (``root="kinframe"``):
 ``robot/visuals/<geometry>`` (pinocchio's MeshcatVisualizer), ``robot/skeleton/<bar>``,
-``frames/<frame>/{x,y,z}``, ``ellipsoids/<name>``, ``points/<name>``, ``targets/<name>`` and
-``ghosts/<name>/<k>/...``. Two viewers with different roots can share one server.
+``frames/<frame>/{x,y,z}``, ``ellipsoids/<name>``, ``points/<name>``, ``targets/<name>``,
+``ghosts/<name>/<k>/...``, ``scene/<obstacle>`` and ``robot/collisions/<geometry>``
+(:mod:`~kinframe.viz.obstacles`). Two viewers with different roots can share one server.
 
 The parts: :mod:`~kinframe.viz.drawing` draws a robot, :mod:`~kinframe.viz.triads` the frame
 triads, :mod:`~kinframe.viz.overlays` checks the overlays' geometry, :mod:`~kinframe.viz.camera`
-frames the view; this module holds them together.
+frames the view, :mod:`~kinframe.viz.obstacles` draws obstacles, collision geometry and what
+collides; this module holds them together.
 """
 
 from __future__ import annotations
@@ -35,7 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 from kinframe.robot import Robot
-from kinframe.viz import _deps, overlays
+from kinframe.viz import _deps, obstacles, overlays
 from kinframe.viz.camera import DEFAULT_FOV_DEG, CameraPose, View, fit_camera, is_flat, robot_points
 from kinframe.viz.capture import Capture, meshcat_ready, screenshot
 from kinframe.viz.connection import connect
@@ -47,7 +49,7 @@ from kinframe.viz.triads import WORLD, FrameTriads
 __all__ = ["WORLD", "Viewer"]
 
 
-class Viewer(overlays.Overlays):
+class Viewer(overlays.Overlays, obstacles.CollisionOverlays):
     """A robot shown in meshcat, with overlays, from Python or a notebook.
 
     Args:
@@ -105,6 +107,7 @@ class Viewer(overlays.Overlays):
                 visuals=visuals, skeleton=skeleton, bar_radius=0.008 * self.size
             )
             self.drawing = RobotDrawing(robot, self.meshcat, f"{self.root}/robot", self._style)
+            self._collision = obstacles.CollisionView(robot, self.meshcat, self.root, self.drawing)
         except BaseException:
             self.close()
             raise
@@ -168,6 +171,8 @@ class Viewer(overlays.Overlays):
         q = self.robot.neutral() if q is None else self.robot.check_q(q)
         self.q = q
         self.drawing.display(q)
+        self._collision.place(q)
+        self._collision.update(q)  # what collides at q is drawn red (check_collisions)
         self._triads.place(q)
         if frame_camera or (frame_camera is None and self.camera is None):
             self._frame()
@@ -259,7 +264,8 @@ class Viewer(overlays.Overlays):
         for time_s, q in zip(times, configs, strict=True):
             # Fractional frames keep the times exact: meshcat divides keyframe times by fps.
             frame = animation.at_frame(self.meshcat, float((time_s - times[0]) * fps))
-            for path, T in self.drawing.transforms(q).items():
+            moved = {**self.drawing.transforms(q), **self._collision.transforms(q)}
+            for path, T in moved.items():
                 frame[path].set_transform(T)
                 if "/skeleton/" in path:  # bars stretch, and meshcat's transform keys drop scale
                     scale = np.linalg.norm(T[:3, :3], axis=0).tolist()
