@@ -11,6 +11,9 @@ tasks between the world frame and joint space. :class:`RhinoArm` does that on to
 * world-frame moves ask kinframe's IK (``solve_ik`` with a ``rhino_target``: the Rhino's closed
   form, every branch), and take the branch within the soft limits nearest the current posture
   (:mod:`kinframe_hardware.world`);
+* the workcell: every move (joint, world, jog, gripper) is checked along the path the motors
+  really take against the table, the keep-out box and the arm itself before any byte is sent
+  (:mod:`kinframe_hardware.collision_guard`; ``scene=`` another workcell, ``padding=``);
 * safety: targets outside the soft limits (the URDF's limits ∩ the calibration's ranges,
   :mod:`kinframe_hardware.limits`) or unreachable are refused before any byte is sent; any
   error, timeout or KeyboardInterrupt while the controller is being driven stops every motor
@@ -44,11 +47,13 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
+from kinframe.collision import Contact, Scene
 from kinframe.exceptions import ConfigurationError
 from kinframe.ik.analytic.rhino import rhino_target
 from kinframe.robot import Robot, load_robot
 
 from .calibration import JOINTS, Calibration, default_calibration, load_calibration
+from .collision_guard import CollisionGuard
 from .controller import MarkIIIController, MotionSettings
 from .exceptions import SoftLimitError
 from .gripper import GRIP_ACTIONS, Gripper
@@ -59,7 +64,7 @@ from .link import LinkSettings
 from .protocol import ProtocolSettings, check_motor
 from .session import REFUSALS, Session, SessionSettings
 from .state import ArmState
-from .world import solve_tool
+from .world import tool_solutions
 
 __all__ = [
     "GRIP_ACTIONS",
@@ -92,10 +97,16 @@ class RhinoArm:
             their default disposition (in the main thread) so that each stops the motors and
             closes the journal before the program ends; handlers a program set itself are
             left alone.
+        scene: the workcell every move is checked against: a
+            :class:`~kinframe.collision.Scene` or a scene file (TOML); ``None``: the bundled
+            ``urdf/rhino_xr_workcell.toml`` (the table and a keep-out box).
+        padding: clearance every move keeps from the obstacles and between links [m]
+            (default: the scene's).
 
     Collaborators: :class:`~kinframe_hardware.limits.SoftLimits` (``limits``),
     :class:`~kinframe_hardware.gripper.Gripper` (``gripper``), the world-frame IK
-    (:func:`~kinframe_hardware.world.solve_tool`) and the open
+    (:func:`~kinframe_hardware.world.tool_solutions`), the
+    :class:`~kinframe_hardware.collision_guard.CollisionGuard` (``guard``) and the open
     :class:`~kinframe_hardware.session.Session` (link, controller, journal, safety stops).
     """
 
@@ -114,6 +125,8 @@ class RhinoArm:
         gripper_squeeze: int = 20,
         resume: bool = False,
         catch_signals: bool = True,
+        scene: Scene | str | os.PathLike | None = None,
+        padding: float | None = None,
     ) -> None:
         self.port = str(port)
         if calibration is None:
@@ -134,6 +147,7 @@ class RhinoArm:
             catch_signals,
         )
         self._session = Session(self.port, calibration, self.robot, self.settings)
+        self.guard = CollisionGuard(self.robot, calibration, self.settings.motion, scene, padding)
 
     @property
     def lower(self) -> np.ndarray:
@@ -162,6 +176,9 @@ class RhinoArm:
         From here until :meth:`close`, the stop signals are caught (``catch_signals``).
         """
         self._session.open()
+        self.journal.record("event", what="workcell", **self.guard.record())
+        if self.homed:  # resumed: the journal's counts say where the arm is
+            self.guard.check_posture(self._session.estimate().q, self.journal)
         return self
 
     def close(self) -> None:
@@ -222,7 +239,14 @@ class RhinoArm:
             HomingError: a switch never closed, a motor stalls both ways, or the gripper never
                 stalls; all motors are stopped first.
         """
-        return self._session.home()
+        report = self._session.home()
+        self.guard.check_posture(self._session.estimate().q, self.journal)
+        return report
+
+    def collisions(self) -> list[Contact]:
+        """The pairs of the present posture (the estimate) closer than the padding, closest
+        first; empty when it is free. Sends nothing."""
+        return self.guard.contacts(self._session.estimate().q)
 
     # -- joint space ----------------------------------------------------------------------------
     def check_target(self, q_target: ArrayLike) -> np.ndarray:
@@ -234,7 +258,12 @@ class RhinoArm:
             ConfigurationError: wrong size or non-finite values.
             SoftLimitError: some joint outside the soft limits.
             EstimateMarginError: some joint that moves too near a limit for estimated counts.
+            CollisionError: the target collides (and the present posture does not).
         """
+        return self._check(q_target, "move")
+
+    def _check(self, q_target: ArrayLike, operation: str) -> np.ndarray:
+        """:meth:`check_target`, a refusal journaled as ``operation``'s."""
         values = np.asarray(q_target, dtype=float).reshape(-1)
         if values.shape == (len(JOINTS) - 1,):
             values = np.append(values, self._session.estimate().q[-1])
@@ -259,6 +288,9 @@ class RhinoArm:
                 count_bounds=now.count_bounds,
             )
             raise
+        refusal = self.guard.target_refusal(q, now.q)
+        if refusal is not None:
+            self.guard.refuse(refusal, operation, self.journal, q)
         return q
 
     def move_joints(self, q_target: ArrayLike, timeout: float | None = None) -> ArmState:
@@ -275,11 +307,18 @@ class RhinoArm:
         Raises:
             SoftLimitError: outside the soft limits (nothing sent).
             NotHomedError: the arm was not homed (nothing sent).
+            CollisionError: the target or the motors' path collides (nothing sent).
             StallError, MotionTimeoutError, RhinoLinkError: during the move (motors stopped).
         """
-        q = self.check_target(q_target)
+        return self._move(self.check_target(q_target), timeout, "move")
+
+    def _move(self, q: np.ndarray, timeout: float | None, operation: str) -> ArmState:
+        """Move to the checked target ``q`` once its whole path is collision free."""
         self._session.require_homed()
         targets = self.limits.counts(q)
+        refusal = self.guard.path_refusal(self._session.estimate().counts, targets)
+        if refusal is not None:
+            self.guard.refuse(refusal, operation, self.journal, q)
         self.journal.record("event", what="move", q=q, targets=targets)
         with self._session.guard("move") as controller:
             controller.run(targets, timeout)
@@ -290,18 +329,20 @@ class RhinoArm:
         index = self.calibration.motors.index(self.calibration.joint(joint).motor)
         q = self._session.estimate().q
         q[index] += float(delta)
-        return self.move_joints(q, timeout)
+        return self._move(self._check(q, "jog"), timeout, "jog")
 
     # -- world frame ----------------------------------------------------------------------------
     def solve(self, position: ArrayLike, pitch: float, roll: float = 0.0) -> np.ndarray:
         """Joint values (6, gripper kept) that put the tool point at ``position`` (x, y, z) [m,
         world frame] with gripper ``pitch`` and ``roll`` [rad] (see
         :mod:`kinframe.ik.analytic.rhino`): of every closed-form branch within the soft limits,
-        the one nearest the current posture. Sends nothing.
+        the one nearest the current posture whose target is collision free and, once the arm
+        is homed, whose whole move is. Sends nothing.
 
         Raises:
             ConfigurationError: ``position`` is not 3 coordinates.
             UnreachableTargetError: no IK solution, or none within the soft limits.
+            CollisionError: every such branch collides (the nearest one's pair is named).
         """
         point = np.asarray(position, dtype=float).reshape(-1)
         if point.shape != (3,):
@@ -309,7 +350,13 @@ class RhinoArm:
                 f"a tool position has 3 coordinates x, y, z [m], got {point.size}"
             )
         goal = rhino_target(point, pitch=pitch, roll=roll)
-        return solve_tool(self.robot, self.limits, goal, self._session.estimate(), self.journal)
+        now = self._session.estimate()
+        branches = tool_solutions(self.robot, self.limits, goal, now, self.journal)
+        q, refusal = self.guard.first_free(branches, now, self.limits.counts)
+        if refusal is not None:
+            operation = f"goto (all {len(branches)} IK branches)"
+            self.guard.refuse(refusal, operation, self.journal, point)
+        return q
 
     def move_to(
         self,
@@ -334,17 +381,23 @@ class RhinoArm:
             roll=roll,
             q=q,
         )
-        return self.move_joints(q, timeout)
+        return self._move(q, timeout, "goto")
 
     # -- gripper and stopping -------------------------------------------------------------------
     def grip(self, action: str, timeout: float | None = None) -> ArmState:
         """``"open"``: open to ``gripper_open`` [m]. ``"close"``: close until the jaws stall
         (on an object or on each other), then stop the motor there."""
         self.gripper.check_action(action)
+        now = self._session.estimate()
         if action == "open":
-            return self.move_joints(self.gripper.opened(self._session.estimate().q), timeout)
+            return self._move(self._check(self.gripper.opened(now.q), "grip"), timeout, "grip")
         self._session.require_homed()
-        motor, target = self.gripper.close_target(self._session.estimate().q)
+        # The jaw's path up to closed; beyond, the jaws meet and the motor stalls.
+        closed = self.gripper.closed(now.q)
+        refusal = self.guard.path_refusal(now.counts, self.limits.counts(closed))
+        if refusal is not None:
+            self.guard.refuse(refusal, "grip close", self.journal, closed)
+        motor, target = self.gripper.close_target(now.q)
         with self._session.guard("grip") as controller:
             result = controller.run({motor: target}, timeout, on_stall="stop")
             stalled = motor in result.stalled

@@ -7,7 +7,9 @@ to it, so every command runs without the arm. Moves need a homed arm: ``move``, 
 session. The commands that home or move the arm append their session to a journal,
 ``--journal PATH`` or :data:`~kinframe_hardware.journal.DEFAULT_JOURNAL` (``rhino.jsonl`` in
 the current folder) by default, unless ``--no-journal``; ``replay`` turns its last session into
-a trajectory for ``kinframe view``. Errors are
+a trajectory for ``kinframe view``. Every move is checked against the workcell before a byte is
+sent (``--scene FILE``, default the bundled table and keep-out box; ``--padding M``): a move
+into an obstacle is refused in one line, and nothing moves. Errors are
 :class:`~kinframe.KinframeError` subclasses: kinframe's ``main`` prints them as one line and
 exits non-zero.
 
@@ -121,6 +123,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(handler=cmd_replay)
 
 
+def _scene_file(text: str) -> str:
+    """``--scene FILE``; ``none`` is refused: a workcell without the table must be a file."""
+    if text.strip().lower() in ("none", "off", "no", ""):
+        raise argparse.ArgumentTypeError(
+            "there is no --scene none: every move is checked against a workcell. To move "
+            "without the table or the keep-out box, write a scene file without them (one with "
+            "no [[obstacles]] is valid; self-collisions are always checked) and pass it, so "
+            "the journal names it"
+        )
+    return text
+
+
 def _common_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     where = common.add_argument_group("controller")
@@ -149,6 +163,21 @@ def _common_parser() -> argparse.ArgumentParser:
         "must not have moved since)",
     )
     where.add_argument("--json", action="store_true", help="print the final state as JSON")
+    cell = common.add_argument_group("workcell (every move is checked against it)")
+    cell.add_argument(
+        "--scene",
+        type=_scene_file,
+        metavar="FILE",
+        help="scene file (TOML) of the obstacles; default: the bundled "
+        "urdf/rhino_xr_workcell.toml (the table and a keep-out box). There is no 'none': to "
+        "drop the table, write a scene file without it",
+    )
+    cell.add_argument(
+        "--padding",
+        type=float,
+        metavar="M",
+        help="clearance kept from obstacles and between links [m] (default: the scene's)",
+    )
     link = common.add_argument_group("link and motion settings")
     link.add_argument("--baud", type=int, default=9600, help="baud rate (9600)")
     link.add_argument("--read-timeout", type=float, default=0.5, help="reply timeout [s] (0.5)")
@@ -220,7 +249,10 @@ def _open_arm(args: argparse.Namespace) -> Iterator:
                 link=link,
                 motion=motion,
                 resume=args.resume,
+                scene=args.scene,
+                padding=args.padding,
             ) as arm:
+                _note(args, f"workcell: {arm.guard.workcell}")
                 yield arm
         except SignalReceived as exc:
             kept = f"; journal {journal}" if journal is not None else ""
@@ -274,12 +306,18 @@ def _print_homing(report, args: argparse.Namespace) -> None:
         )
 
 
-def _print_state(state, args: argparse.Namespace, extra: dict | None = None) -> None:
+def _print_state(arm, state, args: argparse.Namespace, extra: dict | None = None) -> None:
+    from .collision_guard import posture_note
+
+    contacts = arm.collisions() if state.homed else []
     if args.json:
-        print_json({**state.to_dict(), **(extra or {})})
+        pairs = {"collisions": [str(c) for c in contacts]} if contacts else {}
+        print_json({**state.to_dict(), **(extra or {}), **pairs})
         return
     for key, value in (extra or {}).items():
         print(f"{key}: {value}")
+    if contacts:
+        print(f"WARNING {posture_note(contacts)}")
     counts = " ".join(f"{m}={n}" for m, n in state.counts.items())
     print(f"counts: {counts}" + ("" if state.homed else "  (NOT homed: from power-up)"))
     if not state.exact:
@@ -309,14 +347,14 @@ def cmd_status(args: argparse.Namespace) -> int:
         closed = arm.switches()
         state = arm.state()
         switches = " ".join(f"{m}={'closed' if c else 'open'}" for m, c in closed.items())
-        _print_state(state, args, {"port": arm.port, "switches": switches})
+        _print_state(arm, state, args, {"port": arm.port, "switches": switches})
     return 0
 
 
 def cmd_home(args: argparse.Namespace) -> int:
     with _open_arm(args) as arm:
         _print_homing(arm.home(), args)
-        _print_state(arm.state(), args)
+        _print_state(arm, arm.state(), args)
     return 0
 
 
@@ -330,7 +368,7 @@ def cmd_move(args: argparse.Namespace) -> int:
     with _open_arm(args) as arm:
         arm.check_target(q)  # refuse before homing moves anything
         _ensure_homed(arm, args)
-        _print_state(arm.move_joints(q, args.timeout), args)
+        _print_state(arm, arm.move_joints(q, args.timeout), args)
     return 0
 
 
@@ -340,14 +378,14 @@ def cmd_goto(args: argparse.Namespace) -> int:
     with _open_arm(args) as arm:
         arm.solve(position, pitch, roll)  # refuse an unreachable target before homing
         _ensure_homed(arm, args)
-        _print_state(arm.move_to(position, pitch, roll, args.timeout), args)
+        _print_state(arm, arm.move_to(position, pitch, roll, args.timeout), args)
     return 0
 
 
 def cmd_grip(args: argparse.Namespace) -> int:
     with _open_arm(args) as arm:
         _ensure_homed(arm, args)
-        _print_state(arm.grip(args.action), args)
+        _print_state(arm, arm.grip(args.action), args)
     return 0
 
 

@@ -2,7 +2,8 @@
 
 Closing commands the gripper motor ``squeeze`` counts past the closed position (the lower soft
 limit), so the jaws close until they stall on an object or on each other; the controller then
-stops the motor there (``run(on_stall="stop")``).
+stops the motor there (``run(on_stall="stop")``). The jaw has collision geometry: both actions
+are checked against the workcell before anything is sent (:mod:`kinframe_hardware.collision_guard`).
 """
 
 from __future__ import annotations
@@ -61,12 +62,18 @@ class Gripper:
         q[-1] = self.opening
         return q
 
+    def closed(self, q: np.ndarray) -> np.ndarray:
+        """``q`` with the jaws closed (the lower soft limit): where ``grip("close")`` ends with
+        nothing between the jaws, and how far the collision guard checks the jaw's path
+        (beyond it the jaws meet and stall)."""
+        q_closed = np.array(q, dtype=float)
+        q_closed[-1] = self.limits.lower[-1]
+        return q_closed
+
     def close_target(self, q: np.ndarray) -> tuple[str, int]:
         """``(motor, count)`` that ``grip("close")`` runs the gripper motor to from posture
         ``q``: ``squeeze`` counts past the closed position."""
         calibration = self.limits.calibration
         gripper = calibration.joint("gripper")
-        q_closed = np.array(q, dtype=float)
-        q_closed[-1] = self.limits.lower[-1]
-        closed = calibration.q_to_counts(q_closed)[-1]
+        closed = calibration.q_to_counts(self.closed(q))[-1]
         return gripper.motor, int(closed) - gripper.sign * self.squeeze

@@ -6,24 +6,30 @@ Every line is strict JSON: a value that is not a finite number (NaN, ±infinity)
 the string ``"nan"``, ``"inf"`` or ``"-inf"``, never as the non-standard ``NaN``/``Infinity``.
 The kinds are:
 
-========== ===================================================================================
-``open``   a session starts: port, settings, calibration
-``send``   a command is written: ``cmd`` (text without CR), recorded just before the write
-``unsent`` the write of that command failed: ``certain`` is True when it surely did not leave
-           (the port failed), False when it may have (interrupted mid-write)
-``reply``  a reply byte: ``cmd``, ``byte``, ``hex``, ``value`` (decoded)
-``bad``    a missing or invalid reply: ``cmd``, ``got`` (hex or ``"nothing"``), ``problem``
-``flush``  bytes discarded after a reset: ``hex``
-``zero``   homing set a motor's zero: ``motor``, ``at`` (the host count that became 0)
-``home``   one axis homed: ``motor``, band edges, width
-``state``  a state estimate: ``counts`` (per motor), ``q`` [rad, m], ``position`` [m], ``homed``,
-           ``exact``
-``event``  anything else worth keeping (``what``: refused move, stall, stop, ...)
-``error``  an error ended an operation: ``type``, ``message``
-``stop``   all motors were stopped after an error: ``ok`` and, if not, ``error``
-``close``  the session ended: ``clean``, the last ``counts`` and any stop ``signals``
-           received
-========== ===================================================================================
+============= ================================================================================
+``open``      a session starts: port, settings, calibration
+``send``      a command is written: ``cmd`` (text without CR), recorded just before the write
+``unsent``    the write of that command failed: ``certain`` is True when it surely did not leave
+              (the port failed), False when it may have (interrupted mid-write)
+``reply``     a reply byte: ``cmd``, ``byte``, ``hex``, ``value`` (decoded)
+``bad``       a missing or invalid reply: ``cmd``, ``got`` (hex or ``"nothing"``), ``problem``
+``flush``     bytes discarded after a reset: ``hex``
+``zero``      homing set a motor's zero: ``motor``, ``at`` (the host count that became 0)
+``home``      one axis homed: ``motor``, band edges, width
+``state``     a state estimate: ``counts`` (per motor), ``q`` [rad, m], ``position`` [m], ``homed``,
+              ``exact``
+``event``     anything else worth keeping (``what``: refused move, stall, stop, the ``workcell``
+              every move is checked against, ...)
+``collision`` the collision check refused a move before anything was sent (``where``:
+              ``"target"`` or ``"path"``), or found the present posture in collision
+              (``"posture"``): ``operation``, the pair ``a``, ``b`` (``pair``: ``"self"`` or
+              ``"scene"``), ``distance`` [m], ``percent`` of the move's duration, ``q`` there,
+              the ``target`` and the one-line ``message``
+``error``     an error ended an operation: ``type``, ``message``
+``stop``      all motors were stopped after an error: ``ok`` and, if not, ``error``
+``close``     the session ended: ``clean``, the last ``counts`` and any stop ``signals``
+              received
+============= ================================================================================
 
 :func:`read_journal` reads it back; :func:`replay_counts` recomputes the host-kept motor
 positions from the commands alone, so a journal can be checked against itself.

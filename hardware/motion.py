@@ -5,10 +5,13 @@ commanded steps, the steps last read outstanding, and the readings that bound th
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
 
 from .exceptions import RhinoError
-from .protocol import MAX_REPLY_VALUE
+from .protocol import MAX_REPLY_VALUE, check_motor
 
 __all__ = ["MotionSettings", "MotorState", "RunResult"]
 
@@ -33,6 +36,11 @@ class MotionSettings:
         nominal_rate: steps per second assumed to size default move timeouts [steps/s].
         timeout_factor: default timeout = factor × (largest move / nominal rate) + margin.
         timeout_margin: fixed part of the default timeout [s].
+        motor_rates: each motor's step rate [steps/s], ``{motor: rate}``; a motor not listed
+            steps at ``nominal_rate``. PROTOCOL.md documents none and the driver sets none:
+            the collision guard models the path of a move with them
+            (:mod:`kinframe_hardware.collision_guard`), where only their ratios matter, so
+            measure them on your arm.
     """
 
     max_outstanding: int = 95
@@ -44,8 +52,13 @@ class MotionSettings:
     nominal_rate: float = 150.0
     timeout_factor: float = 3.0
     timeout_margin: float = 2.0
+    motor_rates: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        rates = {check_motor(m): float(r) for m, r in dict(self.motor_rates).items()}
+        if not all(math.isfinite(r) and r > 0 for r in rates.values()):
+            raise RhinoError(f"motor_rates are positive steps/s per motor, got {rates}")
+        object.__setattr__(self, "motor_rates", MappingProxyType(rates))
         if not 1 <= self.max_outstanding <= MAX_REPLY_VALUE:
             raise RhinoError(
                 f"max_outstanding must be 1..{MAX_REPLY_VALUE} (one reply byte), "

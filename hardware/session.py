@@ -21,7 +21,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
-from kinframe.exceptions import ConfigurationError, UnreachableTargetError
+from kinframe.exceptions import CollisionError, ConfigurationError, UnreachableTargetError
 from kinframe.robot import Robot
 
 from .calibration import Calibration
@@ -46,6 +46,7 @@ __all__ = ["REFUSALS", "Session", "SessionSettings"]
 REFUSALS: tuple[type[Exception], ...] = (
     SoftLimitError,
     UnreachableTargetError,
+    CollisionError,
     NotHomedError,
     ConfigurationError,
     CalibrationError,

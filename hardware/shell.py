@@ -1,7 +1,8 @@
 """The interactive Rhino prompt of ``kinframe rhino session`` (also reads piped commands).
 
 One command per line; ``help`` lists them. A command that is refused (outside the soft limits,
-unreachable, not homed, mistyped) prints one ``error:`` line and the session goes on; a hardware
+unreachable, into an obstacle of the workcell, not homed, mistyped) prints one ``error:`` line
+and the session goes on (nothing was sent); a hardware
 fault (lost link, stall, failed homing) ends the session, after the arm has stopped all motors.
 """
 
@@ -20,6 +21,7 @@ from kinframe.exceptions import ConfigurationError
 
 from .arm import GRIP_ACTIONS, REFUSALS, ArmState, RhinoArm
 from .calibration import JOINTS
+from .collision_guard import posture_note
 from .exceptions import RhinoError
 
 __all__ = ["HELP", "RhinoShell", "ShellError"]
@@ -156,6 +158,9 @@ class RhinoShell:
         self._print(f"counts {counts}{homed}{exact}")
         self._print(f"q      {self._show_q(state.q)}")
         self._print(f"tool   {fmt_vector(state.position, 4)} [m]")
+        contacts = self.arm.collisions() if state.homed else []
+        if contacts:
+            self._print(f"WARNING {posture_note(contacts)}")
 
     # -- commands -------------------------------------------------------------------------------
     def _help(self, args: list[str]) -> None:

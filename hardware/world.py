@@ -4,7 +4,9 @@ joint values.
 kinframe's resolution layer (``solve_ik`` with a ``rhino_target``) picks the Rhino's closed form
 from the model and returns every branch within the URDF's limits; of those within the soft
 limits (and the margin estimated counts keep), the session takes the one nearest the current
-posture, which moves the arm least, and checks its forward kinematics on the target.
+posture, which moves the arm least, and checks its forward kinematics on the target. With a
+workcell, the session takes the nearest branch whose whole move is collision free
+(:mod:`kinframe_hardware.collision_guard`).
 """
 
 from __future__ import annotations
@@ -23,19 +25,28 @@ from .journal import Journal
 from .limits import SoftLimits
 from .state import ArmState
 
-__all__ = ["solve_tool"]
+__all__ = ["solve_tool", "tool_solutions"]
 
 
 def solve_tool(
     robot: Robot, limits: SoftLimits, goal: RhinoTarget, now: ArmState, journal: Journal
 ) -> np.ndarray:
     """Joint values (6, the gripper kept at ``now``'s opening) that reach ``goal``: of every
-    closed-form branch within the soft limits, the one nearest ``now``. Sends nothing;
-    refusals are journaled.
+    closed-form branch within the soft limits, the one nearest ``now`` (the first of
+    :func:`tool_solutions`). Sends nothing; refusals are journaled."""
+    return tool_solutions(robot, limits, goal, now, journal)[0]
+
+
+def tool_solutions(
+    robot: Robot, limits: SoftLimits, goal: RhinoTarget, now: ArmState, journal: Journal
+) -> list[np.ndarray]:
+    """Every closed-form branch that reaches ``goal`` within the soft limits (6 values, the
+    gripper kept at ``now``'s opening), nearest ``now`` first (the collision guard takes the
+    first whose move is free). Sends nothing; refusals are journaled.
 
     Raises:
         UnreachableTargetError: no IK solution, or none within the soft limits.
-        RhinoError: the chosen solution misses the target (a solver fault).
+        RhinoError: a solution misses the target (a solver fault).
     """
     where = (
         f"tool at ({', '.join(f'{v:g}' for v in goal.position)}) m, pitch {goal.pitch:g}, "
@@ -62,14 +73,14 @@ def solve_tool(
             reason=IKReason.OUTSIDE_LIMITS.value,
         )
     # The branch nearest the current posture moves the arm least.
-    best = min(admissible, key=lambda q: float(np.linalg.norm(q[:-1] - now.q[:-1])))
-    reached = robot.fk(best, "tool")[:3, 3]
-    miss = float(np.linalg.norm(reached - goal.position))
-    if miss > 1e-6:
-        raise RhinoError(
-            f"the IK solution misses {where} by {miss:.3g} m (a solver fault); nothing sent"
-        )
-    return best
+    ranked = sorted(admissible, key=lambda q: float(np.linalg.norm(q[:-1] - now.q[:-1])))
+    for q in ranked:
+        miss = float(np.linalg.norm(robot.fk(q, "tool")[:3, 3] - goal.position))
+        if miss > 1e-6:
+            raise RhinoError(
+                f"the IK solution misses {where} by {miss:.3g} m (a solver fault); nothing sent"
+            )
+    return ranked
 
 
 def _admissible(

@@ -29,9 +29,18 @@ import pinocchio as pin
 from kinframe.exceptions import ConfigurationError
 
 if TYPE_CHECKING:
+    from collections.abc import Iterator
+
     from kinframe.collision.checker import CollisionChecker, Contact
 
-__all__ = ["DEFAULT_RESOLUTION", "PathCheck", "check_segment", "check_waypoints", "sweep_bound"]
+__all__ = [
+    "DEFAULT_RESOLUTION",
+    "PathCheck",
+    "check_segment",
+    "check_waypoints",
+    "sweep_bound",
+    "waypoint_samples",
+]
 
 #: The step [m] of a path check without padding: no point moves more than this between samples.
 DEFAULT_RESOLUTION = 0.002
@@ -163,6 +172,21 @@ def check_waypoints(
     if not segments:
         segments = [(rows[0], rows[0], 1)]
     return _sweep(checker, segments, step)
+
+
+def waypoint_samples(
+    checker: CollisionChecker, Q: np.ndarray, *, resolution: float | None = None
+) -> Iterator[tuple[float, np.ndarray]]:
+    """The configurations :func:`check_waypoints` checks along the path through the rows of
+    ``Q``, in order, each with where it is (``k + s`` on segment ``k``): between two of them no
+    body point moves more than the resolution (module docstring). For a caller that judges
+    each sample itself (e.g. that a contact only gets shallower)."""
+    rows = [checker.robot.check_q(q) for q in np.atleast_2d(np.asarray(Q, dtype=float))]
+    step = _resolution(checker, resolution)
+    segments = [(a, b, _steps(checker, a, b, step)) for a, b in itertools.pairwise(rows)]
+    for k, (q_a, q_b, n) in enumerate(segments or [(rows[0], rows[0], 1)]):
+        for i in range(0 if k == 0 else 1, n + 1):
+            yield k + i / n, pin.interpolate(checker.model, q_a, q_b, i / n)
 
 
 def _resolution(checker: CollisionChecker, resolution: float | None) -> float:

@@ -283,7 +283,10 @@ class CollisionView:
             node = self._vis[path]
             node.set_object(obstacle_object(obstacle))
             node.set_transform(obstacle_transform(obstacle))
-            self._add_coloured(obstacle.name, path, obstacle.color)
+            if obstacle.shape != "halfspace":
+                # A hit table would turn its whole 2 m slab red and hide the links that hit it:
+                # only finite obstacles change colour (the links say where the contact is).
+                self._add_coloured(obstacle.name, path, obstacle.color)
             points = obstacle_points(obstacle)
             if len(points):
                 extents[f"scene/{obstacle.name}"] = points

@@ -33,10 +33,22 @@ def _random_targets(robot, rng, n):
     return [rng.uniform(lower, upper) for _ in range(n)]
 
 
+def _free_target(arm, rng):
+    """A random target (90 % of the limits) whose whole motor path from the arm's present
+    counts the collision guard accepts (most of the range hits the table or the arm)."""
+    while True:
+        (q,) = _random_targets(arm.robot, rng, 1)
+        q[-1] = arm.state().q[-1]  # the gripper stays
+        path_free = arm.guard.path_refusal(arm.state().counts, arm.limits.counts(q)) is None
+        if path_free and not arm.guard.contacts(q):
+            return q
+
+
 def test_joint_moves_read_back_within_a_count(homed, true_q, true_counts, rhino):
     emu, arm = homed
     rng = np.random.default_rng(4)
-    for q_target in _random_targets(rhino, rng, 4):
+    for _ in range(4):
+        q_target = _free_target(arm, rng)
         state = arm.move_joints(q_target)
         q_true = true_q(emu)
         # Commanded counts are the target rounded to the nearest count (Eq. of calibration.py).
@@ -135,14 +147,13 @@ def test_hundreds_of_commands_keep_the_host_in_sync(homed, true_counts, rhino):
     emu, arm = homed
     rng = np.random.default_rng(12)
     commands_before = arm.controller.commands
-    for i, q_target in enumerate(_random_targets(rhino, rng, 24)):
+    for i in range(24):
         if i % 6 == 5:
             arm.grip("close" if i % 12 == 5 else "open")
         elif i % 4 == 3:
             arm.jog("wrist_roll", float(rng.uniform(-0.3, 0.3)))
         else:
-            q_target[-1] = arm.state().q[-1]
-            arm.move_joints(q_target)
+            arm.move_joints(_free_target(arm, rng))
         assert arm.controller.positions("ABCDEF") == true_counts(emu)
     assert arm.controller.commands - commands_before >= 300
     arm.close()

@@ -28,7 +28,9 @@ from tests.hardware._emulate import emulate_options
 #: Motors at 5,000 steps/s: homing stays quick, and the full-range moves below take about a
 #: second each, so a signal sent once the emulator reports motion lands in the middle of one.
 SESSION = ["rhino", "session", *emulate_options(rate=5000, poll_interval=0.001, stall_time=0.1)]
-MOVES = "move 2.9 -2.3 2.3 2.3 3.1\nmove -2.9 0.7 -2.3 -2.3 -3.1\n"
+# Long moves (about 1000 counts per motor) whose whole paths are free of the workcell and of
+# the arm itself: the collision guard would refuse the wrist folded onto the forearm.
+MOVES = "move 2.9 -2.3 1.0 -1.0 3.1\nmove -2.9 0.7 -1.0 1.0 -3.1\n"
 #: How soon after the signal the controller must have received Q [s] (generous: the machine
 #: may be busy; the driver itself needs a few milliseconds).
 Q_BOUND = 1.5
