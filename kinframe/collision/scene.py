@@ -45,7 +45,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-__all__ = ["SHAPES", "Obstacle", "Scene", "load_scene"]
+__all__ = ["SHAPES", "SLAB_SIZE", "Obstacle", "Scene", "load_scene"]
 
 #: Each shape's required keys (besides ``name`` and ``shape``).
 SHAPES: dict[str, tuple[str, ...]] = {
@@ -58,6 +58,8 @@ SHAPES: dict[str, tuple[str, ...]] = {
 }
 _OPTIONAL = ("xyz", "rpy", "ignore", "color", "scale")
 _DEFAULT_COLOR = (0.55, 0.45, 0.35, 0.6)
+#: Width [m] of the slab a half-space is checked as (:meth:`Obstacle.geometry_object`).
+SLAB_SIZE = 100.0
 
 
 @dataclass(frozen=True)
@@ -100,12 +102,34 @@ class Obstacle:
         return loader.load(str(p["path"]), np.asarray(p["scale"], dtype=float))
 
     def geometry_object(self) -> pin.GeometryObject:
-        """The obstacle as a Pinocchio geometry object on the world (joint 0, frame 0)."""
+        """The obstacle as a Pinocchio geometry object on the world (joint 0, frame 0).
+
+        A half-space is checked as a slab :data:`SLAB_SIZE` wide and half as deep below its
+        plane: coal tests a mesh against a half-space triangle by triangle (its bounding
+        volumes cannot cull an unbounded solid), against a box through the mesh's bounding
+        volumes; the answers are the same for anything within :data:`SLAB_SIZE` / 2 of the
+        plane's point nearest the origin.
+        """
+        if self.shape == "halfspace":
+            return self._slab()
         obj = pin.GeometryObject(self.name, 0, 0, pin.SE3(self.placement), self.geometry())
         obj.meshColor = np.array(self.color, dtype=float)
         if self.shape == "mesh":
             obj.meshPath = str(self.params["path"])
             obj.meshScale = np.asarray(self.params["scale"], dtype=float)
+        return obj
+
+    def _slab(self) -> pin.GeometryObject:
+        import coal
+
+        normal = np.asarray(self.params["normal"], dtype=float)
+        depth = SLAB_SIZE / 2
+        # z of the slab along the normal; its top face on the plane
+        rotation = pin.Quaternion.FromTwoVectors(np.array([0.0, 0.0, 1.0]), normal).matrix()
+        centre = normal * (float(self.params["offset"]) - depth / 2)
+        slab = coal.Box(SLAB_SIZE, SLAB_SIZE, depth)
+        obj = pin.GeometryObject(self.name, 0, 0, pin.SE3(rotation, centre), slab)
+        obj.meshColor = np.array(self.color, dtype=float)
         return obj
 
 

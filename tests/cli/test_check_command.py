@@ -77,7 +77,10 @@ def test_json_schema(capsys):
     d = data["min_distance"]
     assert set(d) == {"distance", "a", "b", "kind", "point_a", "point_b"}
     assert d["distance"] == pytest.approx(data["collisions"][0]["distance"], abs=1e-9)
-    assert (d["a"], d["b"]) == pairs[0]
+    closest = [
+        (c["a"], c["b"]) for c in data["collisions"] if c["distance"] <= d["distance"] + 1e-9
+    ]
+    assert (d["a"], d["b"]) in closest  # the closest pair (ties in either order)
     # the table is the plane z = 0: its witness point is on it, the link's below it by the depth
     assert d["b"] == "table" and d["point_b"][2] == pytest.approx(0.0, abs=1e-9)
     assert d["point_a"][2] == pytest.approx(d["distance"], abs=1e-9)

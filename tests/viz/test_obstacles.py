@@ -11,7 +11,7 @@ import pinocchio as pin
 import pytest
 
 from kinframe.cli import EXIT_ERROR
-from kinframe.collision import CollisionChecker, default_scene, load_scene
+from kinframe.collision import CollisionChecker, default_scene
 from kinframe.viz import Viewer
 from kinframe.viz.obstacles import (
     HALFSPACE_DEPTH,
@@ -219,13 +219,13 @@ def test_red_follows_the_checker_in_the_scene_tree(viewer_for, ur5, every_shape)
         # Red: our mesh of the file's shape ("Mesh"); its own: the file's object again.
         kind = "Mesh" if link_of[name] in links else "_meshfile_object"
         assert served.objects[path] == kind, name
-    assert served.properties[f"{PREFIX}/scene/floor"]["color"][:3] == list(HIT_RGB)
+    # a hit half-space keeps its colour (a red 2 m slab would hide the links that hit it)
+    assert "color" not in served.properties.get(f"{PREFIX}/scene/floor", {})
     assert "color" not in served.properties.get(f"{PREFIX}/scene/crate", {})
     viewer.show(free)  # re-evaluated: everything back to its own look
     served = viewer.scene()
     assert all(served.objects[path] == "_meshfile_object" for path in visuals.values())
-    floor = load_scene(every_shape)["floor"].color
-    np.testing.assert_allclose(served.properties[f"{PREFIX}/scene/floor"]["color"], floor)
+    assert "color" not in served.properties.get(f"{PREFIX}/scene/floor", {})
 
 
 def test_a_checker_of_another_robot_is_refused(viewer_for, ur5, rhino):
