@@ -159,17 +159,21 @@ class CollisionChecker:
             return self.in_collision(self.robot.check_q(q))
 
     def collisions(self, q: np.ndarray) -> list[Contact]:
-        """Every colliding pair at ``q``, by link and obstacle name, closest first."""
+        """Every colliding pair at ``q``, by link and obstacle name, each once (the deepest of
+        a link's shapes), closest first."""
         q = self.robot.check_q(q)
         if not pin.computeCollisions(
             self.model, self.data, self.geometry, self.geometry_data, q, False
         ):
             return []
-        contacts = []
+        closest: dict[tuple[str, str], Contact] = {}
         for k, result in enumerate(self.geometry_data.collisionResults):
             if result.isCollision():
-                contacts.append(self._contact(k))
-        return sorted(contacts, key=lambda c: c.distance)
+                contact = self._contact(k)
+                known = closest.get((contact.a, contact.b))
+                if known is None or contact.distance < known.distance:
+                    closest[contact.a, contact.b] = contact  # a link's several shapes: once
+        return sorted(closest.values(), key=lambda c: c.distance)
 
     def _contact(self, k: int) -> Contact:
         """The contact of pair ``k`` (placements already updated)."""

@@ -69,6 +69,7 @@ class PathCheck:
         resolution: the most any body point moves between two samples [m].
         clearance: ``padding − resolution`` [m]: the distance every checked pair keeps along the
             whole path when ``free`` (negative: only penetrations deeper than that are excluded).
+        segments: how many straight segments the path has.
     """
 
     free: bool
@@ -78,12 +79,18 @@ class PathCheck:
     samples: int
     resolution: float
     clearance: float
+    segments: int = 1
 
     def describe(self) -> str:
         """One line: free, or which pair collides where."""
         if self.free:
             return f"free ({self.samples} samples, step {self.resolution * 1000:.1f} mm)"
-        where = f"at {100 * (self.s or 0.0):.0f} % of the path" if self.s is not None else ""
+        s = self.s or 0.0
+        if self.segments > 1:
+            k = min(int(s), self.segments - 1)
+            where = f"on segment {k + 1} of {self.segments}, {100 * (s - k):.0f} % along it"
+        else:
+            where = f"at {100 * s:.0f} % of the path"
         return f"collides {where}: {self.contact}"
 
 
@@ -224,5 +231,6 @@ def _sweep(checker: CollisionChecker, segments, step: float) -> PathCheck:
                     samples,
                     step,
                     checker.padding - step,
+                    len(segments),
                 )
-    return PathCheck(True, None, None, None, samples, step, checker.padding - step)
+    return PathCheck(True, None, None, None, samples, step, checker.padding - step, len(segments))

@@ -93,6 +93,7 @@ def test_waypoints_report_the_segment_of_the_first_collision(slider):
     Q = np.array([[-1.5, math.pi], [-1.0, math.pi], [1.0, math.pi]])
     verdict = checker.check_waypoints(Q)
     assert not verdict.free and 1.0 < verdict.s < 2.0
+    assert verdict.segments == 2 and "on segment 2 of 2, 47 % along it" in verdict.describe()
     assert checker.check_waypoints(Q[:2]).free
     with pytest.raises(ConfigurationError, match="resolution"):
         checker.check_path(Q[0], Q[1], resolution=0.0)
