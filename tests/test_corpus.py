@@ -205,3 +205,50 @@ def test_cli_json_joint_vectors_match_joint_names(corpus_case, capsys):
     assert code == 0, ik.get("reason")
     assert ik["joint_names"] == names and ik["solutions"]
     assert all(len(q) == len(names) for q in ik["solutions"])
+
+
+#: Unit directions: the axes and the cube's diagonals.
+_DIRECTIONS = np.array([d for d in np.ndindex(3, 3, 3) if d != (1, 1, 1)], dtype=float) - 1.0
+_DIRECTIONS /= np.linalg.norm(_DIRECTIONS, axis=1, keepdims=True)
+
+
+def _sphere_points(shape) -> np.ndarray:
+    """Points on a coal shape's bounding sphere (the sphere the sweep bound covers)."""
+    shape.computeLocalAABB()
+    return np.asarray(shape.aabb_center) + shape.aabb_radius * _DIRECTIONS
+
+
+def test_collision_geometry_loads_and_its_sweep_bound_holds(corpus_case):
+    """Collision geometry loads (or is refused in one line), and the sweep bound the path
+    check steps by covers points of every shape's bounding sphere along a random segment
+    (floating bases, continuous, prismatic and mimic joints alike)."""
+    from kinframe.collision import CollisionChecker
+    from kinframe.collision.path import sweep_bound
+
+    robot = _robot(corpus_case)
+    try:
+        checker = CollisionChecker(robot)
+    except KinframeError as exc:
+        assert "\n" not in str(exc)
+        return
+    rng = np.random.default_rng(5)
+    q_a, q_b = robot.random_configuration(rng), robot.random_configuration(rng)
+    assert checker.in_collision(q_a) in (True, False)
+    n_robot = checker.geometry.ngeoms  # no scene: every shape is the robot's
+    bound = sweep_bound(checker) @ np.abs(pin.difference(robot.model, q_a, q_b))
+    model, data, geom, gdata = checker.model, checker.data, checker.geometry, checker.geometry_data
+    corners = [_sphere_points(o.geometry) for o in geom.geometryObjects[:n_robot]]
+
+    def points(s: float) -> list[np.ndarray]:
+        pin.updateGeometryPlacements(model, data, geom, gdata, pin.interpolate(model, q_a, q_b, s))
+        placed = (gdata.oMg[g] for g in range(n_robot))
+        return [c @ M.rotation.T + M.translation for M, c in zip(placed, corners, strict=True)]
+
+    travelled = np.zeros(n_robot)
+    before = points(0.0)
+    for s in np.linspace(0.0, 1.0, 201)[1:]:
+        now = points(s)
+        travelled += [np.linalg.norm(a - b, axis=1).max() for a, b in zip(now, before, strict=True)]
+        before = now
+    assert np.all(travelled <= bound + 1e-9)
+    assert checker.check_path(q_a, q_b, resolution=0.05).samples >= 1
