@@ -34,18 +34,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from kinframe.registry import BUNDLED
+
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
-ROBOTS = (
-    "planar_2r",
-    "planar_3r",
-    "one_dof",
-    "two_dof",
-    "utah_mit_finger",
-    "finger_on_arm",
-    "roger",
-    "rhino_xr",
-    "compound_frames",
-)
+ROBOTS = tuple(BUNDLED)  # every bundled robot (kinframe.registry)
 #: Links of layered planar chains: any of them and a link further out pass each other.
 LAYERED = {
     "planar_2r": {"base_link", "link1", "link2"},

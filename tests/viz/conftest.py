@@ -11,7 +11,7 @@ import pytest
 
 pytest.importorskip("meshcat", reason="the viewer needs the viz extra: pip install 'kinframe[viz]'")
 
-from kinframe.viz import MeshcatServer, find_chromium
+from kinframe.viz import MeshcatServer, Viewer, find_chromium
 
 
 @pytest.fixture(scope="session")
@@ -108,3 +108,18 @@ def served_scene():
 def local():
     """``local(scene, path)``: a node's transform relative to /meshcat."""
     return _local
+
+
+@pytest.fixture
+def viewer_for(meshcat_server):
+    """Make viewers on the shared server; close them (the server stays up)."""
+    made = []
+
+    def make(robot, **kwargs):
+        viewer = Viewer(robot, zmq_url=meshcat_server.zmq_url, **kwargs)
+        made.append(viewer)
+        return viewer
+
+    yield make
+    for viewer in made:
+        viewer.close()

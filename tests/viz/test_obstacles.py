@@ -12,7 +12,6 @@ import pytest
 
 from kinframe.cli import EXIT_ERROR
 from kinframe.collision import CollisionChecker, default_scene
-from kinframe.viz import Viewer
 from kinframe.viz.obstacles import (
     HALFSPACE_DEPTH,
     HALFSPACE_SIZE,
@@ -64,20 +63,6 @@ def link_pixels(viewer, q, links, pad=6) -> np.ndarray:
         (c0, r0), (c1, r1) = np.floor(px.min(axis=0)) - pad, np.ceil(px.max(axis=0)) + pad
         mask[max(int(r0), 0) : max(int(r1), 0), max(int(c0), 0) : max(int(c1), 0)] = True
     return mask
-
-
-@pytest.fixture
-def viewer_for(meshcat_server):
-    made = []
-
-    def make(robot, **kwargs):
-        viewer = Viewer(robot, zmq_url=meshcat_server.zmq_url, **kwargs)
-        made.append(viewer)
-        return viewer
-
-    yield make
-    for viewer in made:
-        viewer.close()
 
 
 @pytest.fixture

@@ -33,21 +33,6 @@ NO_VISUAL_URDF = """<?xml version="1.0"?>
 """
 
 
-@pytest.fixture
-def viewer_for(meshcat_server):
-    """Make viewers on the shared server; close them (the server stays up)."""
-    made = []
-
-    def make(robot, **kwargs):
-        viewer = Viewer(robot, zmq_url=meshcat_server.zmq_url, **kwargs)
-        made.append(viewer)
-        return viewer
-
-    yield make
-    for viewer in made:
-        viewer.close()
-
-
 def test_planar_2r_geometry_reaches_the_server_at_q(local, viewer_for, planar_2r):
     q = np.array([0.5, 0.8])
     viewer = viewer_for(planar_2r)
