@@ -24,6 +24,7 @@ from kinframe.registry import (
     RobotSpec,
     bundled_names,
     example_robot_data_names,
+    example_robot_data_srdf,
     example_robot_data_unloadable,
     example_robot_data_urdf,
     urdf_dir,
@@ -136,6 +137,7 @@ def robot_from_example_robot_data(
         name, EXAMPLE_ROBOT_DATA_FRAMES.get(name, ""), source=f"example-robot-data: {name}"
     )
     robot = _urdf_robot(path, spec, floating_base, dirs)
+    robot.srdf_path = example_robot_data_srdf(name)  # its loader's, whatever the URDF's stem
     keep = EXAMPLE_ROBOT_DATA_KEEP.get(name)
     if keep:
         held = [j.name for j in robot.joints if j.kind != "floating"]
@@ -191,6 +193,7 @@ def locked_robot(
     )
     reduced.visual_model = visual
     reduced.held_joints = (*robot.held_joints, *names)
+    reduced.srdf_path = robot.srdf_path
     reduced.notes = robot.notes
     return reduced
 

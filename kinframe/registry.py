@@ -18,6 +18,7 @@ __all__ = [
     "RobotSpec",
     "bundled_names",
     "example_robot_data_names",
+    "example_robot_data_srdf",
     "example_robot_data_unloadable",
     "example_robot_data_urdf",
     "urdf_dir",
@@ -183,6 +184,23 @@ def example_robot_data_names() -> tuple[str, ...]:
     """
     skip = example_robot_data_unloadable()
     return tuple(sorted(n for n in _example_robot_data_loaders() if n not in skip))
+
+
+def example_robot_data_srdf(name: str) -> Path | None:
+    """The SRDF example-robot-data pairs with robot ``name`` (its loader's ``srdf_filename``),
+    or ``None`` when it ships none. The URDF's stem need not match (``ur5_robot.urdf`` goes
+    with ``ur5.srdf``)."""
+    loader = _example_robot_data_loaders().get(name)
+    if loader is None or not getattr(loader, "srdf_filename", ""):
+        return None
+    from example_robot_data.utils import getModelPath
+
+    relative = Path(loader.path) / loader.srdf_subpath / loader.srdf_filename
+    try:
+        path = Path(getModelPath(str(relative))) / relative
+    except OSError:
+        return None
+    return path if path.is_file() else None
 
 
 def example_robot_data_urdf(name: str) -> Path:

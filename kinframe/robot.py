@@ -95,6 +95,8 @@ class Robot:
         self.package_dirs = [str(p) for p in package_dirs]
         self._visual_model: pin.GeometryModel | None = None  # loaded on first use
         self._collision_model: pin.GeometryModel | None = None  # loaded on first use
+        #: The SRDF whose pairs the collision model leaves out (``None``: found beside the URDF).
+        self.srdf_path: Path | None = None
         #: Joint kinds, value names and the conversions to and from ``q`` (the one home of
         #: these facts).
         self.joint_space = JointSpace(model, self.name)
@@ -161,6 +163,7 @@ class Robot:
             package_dirs=self.package_dirs,
         )
         robot.visual_model = self._visual_model
+        robot.srdf_path = self.srdf_path
         return robot
 
     def locked(self, joints: Sequence[str], q_reference: np.ndarray | None = None) -> Robot:

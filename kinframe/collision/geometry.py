@@ -6,8 +6,9 @@ Pairs are every two geometry objects on different bodies, minus
 - the pairs an SRDF disables (MoveIt's ``<disable_collisions>``: adjacent, never in collision
   within the limits, or in collision by design).
 
-The SRDF is found by one rule for every URDF: ``<stem>.srdf`` beside the URDF, else
-``../srdf/<stem>.srdf`` (example-robot-data's layout). Bundled robots ship theirs in ``urdf/``.
+The SRDF is ``robot.srdf_path`` when the loader knows it (example-robot-data names the one that
+goes with each robot), else found by one rule for every URDF: ``<stem>.srdf`` beside the URDF,
+else ``../srdf/<stem>.srdf``. Bundled robots ship theirs in ``urdf/``.
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ def load_collision_model(robot: Robot, srdf: str | Path | None = None) -> pin.Ge
     Args:
         robot: a robot loaded from a URDF (a robot built in Python has no geometry: the model
             is empty).
-        srdf: an SRDF whose ``<disable_collisions>`` apply (default: :func:`find_srdf`).
+        srdf: an SRDF whose ``<disable_collisions>`` apply (default: ``robot.srdf_path``, else
+            :func:`find_srdf`).
 
     Raises:
         MeshNotFoundError: a collision mesh cannot be found.
@@ -57,7 +59,7 @@ def load_collision_model(robot: Robot, srdf: str | Path | None = None) -> pin.Ge
     )
     geom.addAllCollisionPairs()  # every two objects on different joints
     remove_adjacent_pairs(robot.model, geom)
-    path = Path(srdf) if srdf is not None else find_srdf(robot.urdf_path)
+    path = Path(srdf) if srdf is not None else robot.srdf_path or find_srdf(robot.urdf_path)
     if path is not None:
         try:
             pin.removeCollisionPairs(robot.model, geom, str(path), False)
