@@ -52,9 +52,11 @@ def table(z: float, ignore=()) -> Obstacle:
 def per_call_us(fn, pool, number: int, repeat: int) -> float:
     it = iter(range(10**12))
     n = len(pool)
-    return min(
-        timeit.repeat(lambda: fn(pool[next(it) % n]), number=number, repeat=repeat)
-    ) / number * 1e6
+    return (
+        min(timeit.repeat(lambda: fn(pool[next(it) % n]), number=number, repeat=repeat))
+        / number
+        * 1e6
+    )
 
 
 def bench_checks(label: str, robot, scene: Scene, number: int, repeat: int) -> None:
