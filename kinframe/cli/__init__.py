@@ -28,6 +28,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The full argument parser, with every registered command group."""
     from kinframe.cli import ik_commands, model_commands, plot_commands, viz_commands
     from kinframe.cli.check_commands import register as check_register
+    from kinframe.cli.motion_commands import register as motion_register
 
     parser = ArgumentParser(
         prog="kinframe",
@@ -44,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
         viz_commands.register,
         plot_commands.register,
         check_register,
+        motion_register,
     )
     for register in (*builtin, *_plugin_registrars()):
         register(sub)
@@ -69,7 +71,10 @@ def _plugin_registrars() -> Iterator[Callable[[argparse._SubParsersAction], None
 
 
 #: Options that take a list of numbers; their values may start with "-" (``--q -pi/4 0.5``).
-NUMERIC_OPTIONS = ("--q", "--q0", "--target", "--rpy", "--xdot", "--angles", "--ghost")
+NUMERIC_OPTIONS = (
+    *("--q", "--q0", "--target", "--rpy", "--xdot", "--angles", "--ghost"),
+    "--waypoint",
+)
 _OPTION = re.compile(r"^(--|-(?!pi)[a-zA-Z])")
 
 
