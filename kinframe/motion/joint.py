@@ -28,13 +28,14 @@ stretched uniformly by the smallest factor that brings it back within the limits
 
 from __future__ import annotations
 
+import importlib.util
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from kinframe.exceptions import ConfigurationError, KinframeError
+from kinframe.exceptions import ConfigurationError, KinframeError, MissingExtraError
 from kinframe.robot import Robot
 from kinframe.trajectory import Trajectory
 
@@ -273,11 +274,19 @@ def _distinct(W: np.ndarray) -> np.ndarray:
 Plan = tuple[Evaluator, np.ndarray, float, str]
 
 
+def _require(module: str) -> None:
+    """A one-line :class:`MissingExtraError` naming the ``motion`` extra if ``module`` is
+    missing (a plain ``pip install kinframe`` has neither library)."""
+    if importlib.util.find_spec(module) is None:
+        raise MissingExtraError(module, "motion")
+
+
 def _plan_toppra(
     W: np.ndarray, distinct: np.ndarray, limits: JointLimits, lower: np.ndarray, upper: np.ndarray
 ) -> Plan | None:
     """toppra on a clamped cubic spline through the distinct waypoints; None if the spline
     leaves the joint limits."""
+    _require("toppra")
     import toppra
     import toppra.algorithm
     import toppra.constraint as tc
@@ -324,6 +333,7 @@ def _plan_toppra(
 
 def _plan_ruckig(W: np.ndarray, limits: JointLimits) -> Plan:
     """One phase-synchronised rest-to-rest ruckig segment per pair of consecutive waypoints."""
+    _require("ruckig")
     import ruckig
 
     n = W.shape[1]

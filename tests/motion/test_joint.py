@@ -200,3 +200,17 @@ def test_a_zero_urdf_velocity_limit_asks_for_max_velocity(ur5):
 
 def test_errors_are_kinframe_errors():
     assert issubclass(JointTrajectoryError, KinframeError)
+
+
+def test_a_missing_library_names_the_motion_extra(rhino, monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "toppra" else real(name, *a)
+    )
+    from kinframe.exceptions import MissingExtraError
+
+    waypoints = [np.zeros(6), [0.2] * 5 + [0.01], [0.4] * 5 + [0.02]]  # the gripper in metres
+    with pytest.raises(MissingExtraError, match=r"pip install 'kinframe\[motion\]'"):
+        joint_trajectory(rhino, waypoints, max_acceleration=1.0, method="toppra")
