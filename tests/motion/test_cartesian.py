@@ -161,7 +161,11 @@ def test_a_line_out_of_reach_is_refused_where_it_leaves_the_workspace(ur5, contr
     T1[0, 3] += 0.5
     with pytest.raises(PathRefused) as refused:
         plan_cartesian(ur5, line(T0, T1), q0, controller=controller)
-    assert refused.value.reason == "unreachable"
+    # The arm stretches out to the edge of its workspace, where it is singular too: pinv, which
+    # watches σmin, may see either first (they meet within rounding; the 3.10 pure path sees the
+    # singularity); sr, which does not, finds the edge.
+    allowed = {"unreachable", "singularity"} if controller == "pinv" else {"unreachable"}
+    assert refused.value.reason in allowed
     assert 0.3 < refused.value.s < 0.7
     assert refused.value.where[0] == pytest.approx(T0[0, 3] + 0.5 * refused.value.s)
 
