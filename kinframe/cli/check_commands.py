@@ -31,7 +31,7 @@ from kinframe.collision import CollisionChecker, Contact, Distance, Scene, defau
 from kinframe.collision import load_scene as read_scene
 from kinframe.exceptions import ConfigurationError, KinframeError
 from kinframe.ik.base import IKResult
-from kinframe.ik.collision_free import CollidingSolution, link_pairs
+from kinframe.ik.collision_free import CollidingSolution
 from kinframe.robot import Robot
 
 __all__ = [
@@ -234,7 +234,7 @@ def _verdict(robot: Robot, checker: CollisionChecker, values: np.ndarray) -> dic
     q = robot.q_from_values(values)
     return {
         "q": values,
-        "collisions": link_pairs(checker.collisions(q)),
+        "collisions": checker.collisions(q),
         "min_distance": checker.min_distance(q),
     }
 

@@ -55,7 +55,6 @@ from kinframe.cli.robot_options import (
 )
 from kinframe.collision import CollisionChecker
 from kinframe.exceptions import KinframeError
-from kinframe.ik.collision_free import link_pairs
 from kinframe.robot import Robot
 
 if TYPE_CHECKING:  # kinframe.viz is imported when a viewer starts
@@ -312,7 +311,7 @@ def _draw(viewer: Viewer, request: ViewRequest) -> None:
 def _report_collisions(viewer: Viewer, checker: CollisionChecker) -> None:
     """Check the shown ``q``, draw what collides red and print the pairs as ``check`` does."""
     robot = viewer.robot
-    pairs = link_pairs(viewer.check_collisions(checker))
+    pairs = viewer.check_collisions(checker)
     print(f"{robot.name}: {scene_line(robot, checker)}")
     if not pairs:
         print(f"{robot.name}: free: no pair closer than the padding")

@@ -23,7 +23,7 @@ every other check of the workcell (paths, hardware moves).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
@@ -43,7 +43,6 @@ __all__ = [
     "SceneLike",
     "collision_checker",
     "drop_colliding",
-    "link_pairs",
     "numeric_verdict",
     "with_acceptance",
 ]
@@ -79,11 +78,11 @@ class CollidingSolution:
     @property
     def contacts(self) -> tuple[Contact, ...]:
         """Its colliding pairs, by link and obstacle name, closest (deepest) first, each pair
-        of names once (:func:`link_pairs`). Found on first use: naming every pair checks
-        every pair, while the verdict that dropped it stopped at the first (on a UR5 with its
-        meshes, several times the cost of the closed form itself)."""
+        of names once (:meth:`CollisionChecker.collisions`). Found on first use: naming
+        every pair checks every pair, while the verdict that dropped it stopped at the first
+        (on a UR5 with its meshes, several times the cost of the closed form itself)."""
         if self._contacts is None:
-            self._contacts = tuple(link_pairs(self._checker.collisions(self.q)))
+            self._contacts = tuple(self._checker.collisions(self.q))
         return self._contacts
 
     def __repr__(self) -> str:
@@ -155,19 +154,6 @@ def _given_checker(
             "padding to CollisionChecker(..., padding=) or pass the scene instead of a checker"
         )
     return checker
-
-
-def link_pairs(contacts: Iterable[Contact]) -> list[Contact]:
-    """The closest contact of each pair of names, in the order given (closest first from
-    ``CollisionChecker.collisions``): a link with several collision shapes meets an obstacle
-    once per shape, and is reported once."""
-    seen: set[tuple[str, str]] = set()
-    out = []
-    for contact in contacts:
-        if (contact.a, contact.b) not in seen:
-            seen.add((contact.a, contact.b))
-            out.append(contact)
-    return out
 
 
 # -- closed forms ------------------------------------------------------------------------------
